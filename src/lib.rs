@@ -1,0 +1,41 @@
+//! # ecotwin
+//!
+//! Offline optimal control for electric vehicles on a checkable digital twin.
+//!
+//! The twin couples a vehicle model — body and road load, DC motors, freewheels, a PWM
+//! controller efficiency map and a Li-ion pack (the reference Shell Eco-marathon car), or a
+//! simple EV drivetrain (buses, minibuses, logs without throttle) — to a track profile. It
+//! runs **forward** (throttle strategy → motion and battery energy) or **backward** (speed
+//! trace → battery energy). Every run keeps an energy ledger, so that battery energy =
+//! Δkinetic + Δpotential + every loss can be checked. All quantities are SI with the unit in
+//! the name (`energy_j`, `speed_mps`). The equations and their sources are in `docs/model.md`.
+//!
+//! ```
+//! use ecotwin::sim::{simulate, SimOptions};
+//! use ecotwin::vehicle::presets;
+//!
+//! let car = presets::vehicle("sem-uc")?;
+//! let track = presets::track("sem-london-2017")?;
+//! let strategy = presets::strategy("reference")?;
+//! let (summary, _trace) = simulate(&car, &track, &strategy, &SimOptions::default())?;
+//!
+//! assert!(summary.feasible, "{:?}", summary.violations);
+//! // the ledger closes: E = ΔKE + ΔPE + Σ losses
+//! assert!(summary.balance_error_rel() < 1e-3);
+//! println!(
+//!     "{:.0} J for {:.0} m: {:.0} km/kWh",
+//!     summary.energy_j, summary.distance_m, summary.km_per_kwh
+//! );
+//! # Ok::<(), ecotwin::Error>(())
+//! ```
+
+pub mod error;
+pub mod io;
+pub mod optimize;
+pub mod sim;
+pub mod strategy;
+pub mod table;
+pub mod track;
+pub mod vehicle;
+
+pub use error::{Error, Result};

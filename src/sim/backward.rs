@@ -1,0 +1,553 @@
+//! Backward simulation: a measured speed trace gives the required battery power.
+//!
+//! Over each sample interval [t_k, t_k+1] (docs/model.md §11): v̄ = (v_k + v_k+1)/2,
+//! a = Δv/Δt, Δs = v̄·Δt, and the hill climb is taken from energy, m·g·Δh over the interval
+//! (not from an arctan grade), with h the elevation at the travelled distance. Then
+//!
+//! ```text
+//! F = F_roll(v̄) + F_aero(v̄) + m·g·Δh/Δs + m_eff·a,    P_wheel = F·v̄
+//! ```
+//!
+//! and the drivetrain maps P_wheel to battery power: the simple EV through its constant
+//! efficiencies, the SEM car through the gear, the DC motor (I = T/k + I_0, V = R·I + k·ω), the
+//! controller map and the battery. The SEM car cannot regenerate: negative wheel force is
+//! braking, booked as brake loss; its rotors are taken as always following the wheels.
+//! Because a·v̄·Δt = ½·Δ(v²) exactly, the kinetic-energy term closes exactly.
+
+use std::path::Path;
+
+use crate::error::{Error, Result};
+use crate::io::csv::NumericCsv;
+use crate::track::Track;
+use crate::vehicle::body::GRAVITY_MPS2;
+use crate::vehicle::{SemCar, SimpleEv, Vehicle};
+
+use super::ledger::{Flow, Ledger};
+use super::trace::{Trace, TraceRow};
+use super::{km_per_kwh, EndReason, SimOptions, Summary};
+
+/// A measured or prescribed speed trace.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SpeedTrace {
+    pub name: String,
+    pub time_s: Vec<f64>,
+    pub speed_mps: Vec<f64>,
+    /// Elevation at each sample [m], if logged.
+    pub elevation_m: Option<Vec<f64>>,
+}
+
+const CYCLE_SCHEMA: &str = "time_s and one of speed_mps, speed_kmh, speed_mph [, elevation_m]";
+
+impl SpeedTrace {
+    /// Reads a drive-cycle CSV: `time_s` plus `speed_mps`, `speed_kmh` or `speed_mph`, and
+    /// optionally `elevation_m`.
+    pub fn from_csv(path: &Path) -> Result<Self> {
+        let text = crate::io::read_text(path)?;
+        Self::from_csv_str(path, &text)
+    }
+
+    /// Parses drive-cycle CSV text; `path` names it in errors.
+    pub fn from_csv_str(path: &Path, text: &str) -> Result<Self> {
+        let csv = NumericCsv::parse(
+            path,
+            text,
+            ',',
+            &["time_s"],
+            &["speed_mps", "speed_kmh", "speed_mph", "elevation_m"],
+            CYCLE_SCHEMA,
+        )?;
+        csv.check_increasing("time_s")?;
+        let speed: Vec<f64> = if let Some(v) = csv.column("speed_mps") {
+            v.to_vec()
+        } else if let Some(v) = csv.column("speed_kmh") {
+            v.iter().map(|x| x / 3.6).collect()
+        } else if let Some(v) = csv.column("speed_mph") {
+            v.iter().map(|x| x * 0.44704).collect()
+        } else {
+            return Err(Error::MissingColumn {
+                path: path.into(),
+                column: "speed_mps".into(),
+                expected: CYCLE_SCHEMA.into(),
+            });
+        };
+        if let Some(i) = speed.iter().position(|&v| v < 0.0) {
+            return Err(Error::BadValue {
+                path: path.into(),
+                line: csv.lines[i],
+                column: "speed".into(),
+                message: format!("{} is negative: expected a speed >= 0", speed[i]),
+            });
+        }
+        Ok(SpeedTrace {
+            name: path
+                .file_stem()
+                .map(|s| s.to_string_lossy().into_owned())
+                .unwrap_or_default(),
+            time_s: csv.column("time_s").unwrap_or_default().to_vec(),
+            speed_mps: speed,
+            elevation_m: csv.column("elevation_m").map(|e| e.to_vec()),
+        })
+    }
+
+    /// Duration [s].
+    pub fn duration_s(&self) -> f64 {
+        match (self.time_s.first(), self.time_s.last()) {
+            (Some(a), Some(b)) => b - a,
+            _ => 0.0,
+        }
+    }
+
+    /// Cumulative distance at each sample (trapezoid) [m].
+    pub fn distance_m(&self) -> Vec<f64> {
+        let mut d = Vec::with_capacity(self.time_s.len());
+        let mut s = 0.0;
+        for i in 0..self.time_s.len() {
+            if i > 0 {
+                s += 0.5
+                    * (self.speed_mps[i] + self.speed_mps[i - 1])
+                    * (self.time_s[i] - self.time_s[i - 1]);
+            }
+            d.push(s);
+        }
+        d
+    }
+
+    /// The road implied by the logged elevation, smoothed over `smoothing_m` of distance.
+    pub fn road(&self, smoothing_m: f64) -> Option<Track> {
+        let elev = self.elevation_m.as_ref()?;
+        let d = self.distance_m();
+        // one elevation per distance: average the samples logged while standing still
+        let (mut dd, mut zz): (Vec<f64>, Vec<f64>) = (Vec::new(), Vec::new());
+        let (mut acc, mut n) = (0.0, 0.0);
+        for i in 0..d.len() {
+            acc += elev[i];
+            n += 1.0;
+            let next_moves = i + 1 == d.len() || d[i + 1] > d[i] + 1e-6;
+            if next_moves {
+                if dd.last().is_none_or(|&last| d[i] > last + 1e-6) {
+                    dd.push(d[i]);
+                    zz.push(acc / n);
+                }
+                acc = 0.0;
+                n = 0.0;
+            }
+        }
+        if dd.len() < 2 {
+            return None;
+        }
+        Some(Track::from_elevation(&self.name, &dd, &zz, smoothing_m))
+    }
+
+    /// Speed smoothed by a Gaussian kernel of `sigma_s` seconds (±3σ), for noisy logs.
+    pub fn smoothed(&self, sigma_s: f64) -> SpeedTrace {
+        if sigma_s <= 0.0 || self.time_s.len() < 3 {
+            return self.clone();
+        }
+        let n = self.time_s.len();
+        let mut out = self.clone();
+        for i in 0..n {
+            let (mut w_sum, mut v_sum) = (0.0, 0.0);
+            let t = self.time_s[i];
+            let mut j = i;
+            while j > 0 && t - self.time_s[j - 1] <= 3.0 * sigma_s {
+                j -= 1;
+            }
+            while j < n && self.time_s[j] - t <= 3.0 * sigma_s {
+                let u = (self.time_s[j] - t) / sigma_s;
+                let w = (-0.5 * u * u).exp();
+                w_sum += w;
+                v_sum += w * self.speed_mps[j];
+                j += 1;
+            }
+            out.speed_mps[i] = v_sum / w_sum;
+        }
+        out
+    }
+}
+
+/// Runs a speed trace backward. Grades come from `road` (a track, followed from its start)
+/// when given, otherwise the road is flat.
+pub fn simulate_backward(
+    vehicle: &Vehicle,
+    trace: &SpeedTrace,
+    road: Option<&Track>,
+    opts: &SimOptions,
+) -> Result<(Summary, Trace)> {
+    if trace.time_s.len() < 2 {
+        return Err(Error::Simulation(format!(
+            "speed trace `{}` needs at least 2 samples",
+            trace.name
+        )));
+    }
+    let flat;
+    let road = match road {
+        Some(r) => r,
+        None => {
+            flat = Track::flat("flat", trace.distance_m().last().copied().unwrap_or(1.0));
+            &flat
+        }
+    };
+    Ok(match vehicle {
+        Vehicle::SimpleEv(ev) => backward_simple(ev, trace, road, opts),
+        Vehicle::SemCar(car) => backward_sem(car, trace, road, opts),
+    })
+}
+
+struct Interval {
+    dt: f64,
+    v_mean: f64,
+    a: f64,
+    ds: f64,
+    dh: f64,
+    cos_grade: f64,
+    curvature: f64,
+}
+
+fn intervals<'a>(
+    trace: &'a SpeedTrace,
+    road: &'a Track,
+) -> impl Iterator<Item = (usize, Interval)> + 'a {
+    let mut s = 0.0;
+    (0..trace.time_s.len() - 1).map(move |k| {
+        let dt = trace.time_s[k + 1] - trace.time_s[k];
+        let (v0, v1) = (trace.speed_mps[k], trace.speed_mps[k + 1]);
+        let v_mean = 0.5 * (v0 + v1);
+        let ds = v_mean * dt;
+        let p0 = road.at(s);
+        let dh = road.elevation_m(s + ds) - p0.elevation_m;
+        let sin = if ds > 1e-9 {
+            (dh / ds).clamp(-0.5, 0.5)
+        } else {
+            0.0
+        };
+        s += ds;
+        (
+            k,
+            Interval {
+                dt,
+                v_mean,
+                a: (v1 - v0) / dt,
+                ds,
+                dh,
+                cos_grade: (1.0 - sin * sin).sqrt(),
+                curvature: p0.curvature_1pm,
+            },
+        )
+    })
+}
+
+fn finish(
+    vehicle: &str,
+    road: &Track,
+    trace_name: &str,
+    ledger: Ledger,
+    distance: f64,
+    time: f64,
+    max_ib: f64,
+    current_limit: f64,
+    min_cell_v: f64,
+    final_soc: f64,
+    dke: f64,
+    dpe: f64,
+    violations: Vec<String>,
+) -> Summary {
+    let energy = ledger.get(Flow::BatteryTerminal);
+    let chem = ledger.get(Flow::BatteryChemical);
+    Summary {
+        vehicle: vehicle.into(),
+        track: road.meta.name.clone(),
+        strategy: trace_name.into(),
+        energy_j: energy,
+        battery_chemical_energy_j: chem,
+        distance_m: distance,
+        time_s: time,
+        km_per_kwh: km_per_kwh(distance, energy),
+        max_battery_current_a: max_ib,
+        current_limit_a: current_limit,
+        min_cell_voltage_v: min_cell_v,
+        final_soc,
+        feasible: violations.is_empty(),
+        violations,
+        end_reason: EndReason::EndOfTrace,
+        time_limit_s: None,
+        distance_at_time_limit_m: distance,
+        run_distance_m: distance,
+        finish_speed_mps: 0.0,
+        losses_j: ledger.losses(),
+        delta_kinetic_j: dke,
+        delta_potential_j: dpe,
+        balance_error_j: chem - (dke + dpe + ledger.total_loss_j()),
+        steps: 0,
+    }
+}
+
+fn backward_simple(
+    ev: &SimpleEv,
+    trace: &SpeedTrace,
+    road: &Track,
+    opts: &SimOptions,
+) -> (Summary, Trace) {
+    let m = ev.mass_kg;
+    let m_eff = ev.inertial_mass_kg();
+    let mut l = Ledger::default();
+    let mut out = Trace::default();
+    let (mut s, mut dpe, mut soc) = (0.0, 0.0, ev.initial_soc);
+    let mut max_ib: f64 = 0.0;
+    let mut violations = Vec::new();
+    for (k, iv) in intervals(trace, road) {
+        let moving = iv.v_mean > 0.0;
+        let rolling = if moving {
+            m * GRAVITY_MPS2 * ev.crr * iv.cos_grade
+        } else {
+            0.0
+        };
+        let aero = 0.5 * ev.air_density_kg_m3 * ev.cda_m2 * iv.v_mean * iv.v_mean;
+        let grade_work = m * GRAVITY_MPS2 * iv.dh;
+        let wheel_w = (rolling + aero + m_eff * iv.a) * iv.v_mean + grade_work / iv.dt;
+        let p = ev.powers(wheel_w);
+        let ib = match ev.battery_current_a(p.battery_w) {
+            Some(i) => i,
+            None => {
+                violations.push(format!(
+                    "t = {:.1} s: the pack cannot deliver {:.0} W",
+                    trace.time_s[k], p.battery_w
+                ));
+                p.battery_w / ev.battery_ocv_v
+            }
+        };
+        max_ib = max_ib.max(ib);
+        let dt = iv.dt;
+        l.add(Flow::BatteryTerminal, p.battery_w * dt);
+        l.add(Flow::BatteryChemical, ev.battery_ocv_v * ib * dt);
+        l.add(
+            Flow::BatteryInternal,
+            (ev.battery_ocv_v * ib - p.battery_w) * dt,
+        );
+        l.add(Flow::Rolling, rolling * iv.ds);
+        l.add(Flow::Aero, aero * iv.ds);
+        l.add(Flow::GradeWork, grade_work);
+        l.add(Flow::Drivetrain, p.drive_loss_w * dt);
+        l.add(Flow::RegenLoss, p.regen_loss_w * dt);
+        l.add(Flow::Aux, ev.aux_power_w * dt);
+        s += iv.ds;
+        dpe += grade_work;
+        soc -= ib * dt / (3600.0 * ev.battery_capacity_ah);
+        if opts.record_trace {
+            out.rows.push(TraceRow {
+                time_s: trace.time_s[k + 1],
+                distance_m: s,
+                speed_mps: trace.speed_mps[k + 1],
+                accel_mps2: iv.a,
+                elevation_m: road.elevation_m(s),
+                throttle: 0.0,
+                duty: 0.0,
+                motor_speed_rad_s: 0.0,
+                motor_current_a: 0.0,
+                motor_torque_nm: 0.0,
+                engaged: wheel_w > 0.0,
+                controller_efficiency: if wheel_w > 0.0 {
+                    ev.drive_efficiency
+                } else {
+                    ev.regen_efficiency
+                },
+                battery_current_a: ib,
+                battery_voltage_v: ev.battery_ocv_v - ev.battery_resistance_ohm * ib,
+                battery_power_w: p.battery_w,
+                soc,
+                drive_force_n: if iv.v_mean > 0.0 {
+                    wheel_w / iv.v_mean
+                } else {
+                    0.0
+                },
+                rolling_force_n: rolling,
+                aero_force_n: aero,
+                grade_force_n: if iv.ds > 0.0 { grade_work / iv.ds } else { 0.0 },
+                cornering_force_n: 0.0,
+                energy: l,
+            });
+        }
+    }
+    let n = trace.speed_mps.len();
+    let dke = 0.5 * m_eff * (trace.speed_mps[n - 1].powi(2) - trace.speed_mps[0].powi(2));
+    let limit = opts.current_limit_a.unwrap_or(f64::INFINITY);
+    if max_ib > limit {
+        violations.push(format!(
+            "battery current {max_ib:.1} A above the {limit:.1} A limit"
+        ));
+    }
+    let min_v = ev.battery_ocv_v - ev.battery_resistance_ohm * max_ib;
+    let sum = finish(
+        &ev.name,
+        road,
+        &trace.name,
+        l,
+        s,
+        trace.duration_s(),
+        max_ib,
+        limit,
+        min_v,
+        soc,
+        dke,
+        dpe,
+        violations,
+    );
+    (sum, out)
+}
+
+fn backward_sem(
+    car: &SemCar,
+    trace: &SpeedTrace,
+    road: &Track,
+    opts: &SimOptions,
+) -> (Summary, Trace) {
+    let m = car.body.mass_kg();
+    let m_eff = car.engaged_mass_kg();
+    let n = car.motor_count();
+    let mo = &car.motor;
+    let g = car.transmission.ratio();
+    let eta_g = car.transmission.efficiency;
+    let r = car.body.wheel_radius_m;
+    let b = &car.battery;
+    let mut l = Ledger::default();
+    let mut out = Trace::default();
+    let (mut s, mut dpe, mut soc, mut v_rc) = (0.0, 0.0, b.initial_soc, 0.0);
+    let mut max_ib: f64 = 0.0;
+    let mut min_cell_v = f64::INFINITY;
+    let mut violations: Vec<String> = Vec::new();
+    let mut over_throttle = 0usize;
+    let mut first_over = 0.0;
+    let mut ib_prev = 0.0;
+    for (k, iv) in intervals(trace, road) {
+        let v = iv.v_mean;
+        let road_load = car.body.road_load(v, 0.0, iv.cos_grade, iv.curvature);
+        let grade_work = m * GRAVITY_MPS2 * iv.dh;
+        let f_wheel = road_load.rolling_n
+            + road_load.aero_n
+            + road_load.cornering_n
+            + m_eff * iv.a
+            + if iv.ds > 0.0 { grade_work / iv.ds } else { 0.0 };
+        let dt = iv.dt;
+        let mut row_vals = (0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0);
+        let (p_batt, ib, vb) = if f_wheel > 0.0 && v > 0.0 {
+            let torque = f_wheel * r / (n * g * eta_g);
+            let omega = g * v / r;
+            let i = mo.current_from_torque_a(torque);
+            let vm = mo.terminal_voltage_v(i, omega);
+            let p_m = n * vm * i;
+            let mut vb = b.terminal_voltage_v(soc, v_rc, ib_prev);
+            let mut p_b = p_m;
+            let mut ib = 0.0;
+            let mut h = 0.0;
+            for _ in 0..3 {
+                h = (vm / vb / car.controller.duty_max).min(1.0);
+                let eta = car.controller.efficiency(i, h);
+                p_b = p_m / eta;
+                ib = b.current_for_power_a(soc, v_rc, p_b).unwrap_or(p_b / vb);
+                vb = b.terminal_voltage_v(soc, v_rc, ib);
+            }
+            if vm > vb * car.controller.duty_max * (1.0 + 1e-9) {
+                if over_throttle == 0 {
+                    first_over = trace.time_s[k];
+                }
+                over_throttle += 1;
+            }
+            l.add(Flow::MotorCopper, n * mo.resistance_ohm * i * i * dt);
+            l.add(Flow::MotorNoLoad, n * mo.friction_torque_nm() * omega * dt);
+            l.add(Flow::Drivetrain, n * torque * omega * (1.0 - eta_g) * dt);
+            l.add(Flow::Controller, (p_b - p_m) * dt);
+            row_vals = (
+                h,
+                h * car.controller.duty_max,
+                omega,
+                i,
+                torque,
+                p_m / p_b,
+                ib,
+                f_wheel,
+            );
+            (p_b, ib, vb)
+        } else {
+            // freewheeling; any force deficit is braking
+            if f_wheel < 0.0 {
+                l.add(Flow::Brake, -f_wheel * iv.ds);
+            }
+            (0.0, 0.0, b.terminal_voltage_v(soc, v_rc, 0.0))
+        };
+        let th = b.thevenin(soc, v_rc, ib);
+        l.add(Flow::BatteryTerminal, p_batt * dt);
+        l.add(Flow::BatteryChemical, th.ocv_v * ib * dt);
+        l.add(Flow::BatteryInternal, (th.ocv_v * ib - p_batt) * dt);
+        l.add(Flow::Rolling, road_load.rolling_n * iv.ds);
+        l.add(Flow::Aero, road_load.aero_n * iv.ds);
+        l.add(Flow::Cornering, road_load.cornering_n * iv.ds);
+        l.add(Flow::GradeWork, grade_work);
+        max_ib = max_ib.max(ib);
+        min_cell_v = min_cell_v.min(vb / b.series_cells);
+        soc += b.soc_rate_per_s(ib) * dt;
+        v_rc += b.v_rc_rate_v_per_s(ib, v_rc) * dt;
+        ib_prev = ib;
+        s += iv.ds;
+        dpe += grade_work;
+        if opts.record_trace {
+            out.rows.push(TraceRow {
+                time_s: trace.time_s[k + 1],
+                distance_m: s,
+                speed_mps: trace.speed_mps[k + 1],
+                accel_mps2: iv.a,
+                elevation_m: road.elevation_m(s),
+                throttle: row_vals.0,
+                duty: row_vals.1,
+                motor_speed_rad_s: row_vals.2,
+                motor_current_a: row_vals.3,
+                motor_torque_nm: row_vals.4,
+                engaged: row_vals.3 > 0.0,
+                controller_efficiency: row_vals.5,
+                battery_current_a: row_vals.6,
+                battery_voltage_v: vb,
+                battery_power_w: p_batt,
+                soc,
+                drive_force_n: row_vals.7,
+                rolling_force_n: road_load.rolling_n,
+                aero_force_n: road_load.aero_n,
+                grade_force_n: if iv.ds > 0.0 { grade_work / iv.ds } else { 0.0 },
+                cornering_force_n: road_load.cornering_n,
+                energy: l,
+            });
+        }
+    }
+    if over_throttle > 0 {
+        violations.push(format!(
+            "the trace needs more than full throttle in {over_throttle} intervals (first at t = {first_over:.1} s)"
+        ));
+    }
+    let limit = opts
+        .current_limit_a
+        .unwrap_or_else(|| b.max_pack_current_a());
+    if max_ib > limit {
+        violations.push(format!(
+            "battery current {max_ib:.2} A above the {limit:.1} A limit"
+        ));
+    }
+    let nt = trace.speed_mps.len();
+    let dke = 0.5 * m_eff * (trace.speed_mps[nt - 1].powi(2) - trace.speed_mps[0].powi(2));
+    let sum = finish(
+        &car.params.name,
+        road,
+        &trace.name,
+        l,
+        s,
+        trace.duration_s(),
+        max_ib,
+        limit,
+        if min_cell_v.is_finite() {
+            min_cell_v
+        } else {
+            0.0
+        },
+        soc,
+        dke,
+        dpe,
+        violations,
+    );
+    (sum, out)
+}

@@ -1,0 +1,151 @@
+//! Vehicle models: the detailed SEM car (components in one file each) and a simple EV.
+//!
+//! A vehicle file is TOML (or JSON for a flat simple EV, such as
+//! `hidden-effects-dev/vehicle.json`). Its `kind` key selects the model: `"sem_car"`
+//! (default when `[motor]` is present) or `"simple_ev"`. Unknown keys are errors.
+
+pub mod battery;
+pub mod body;
+pub mod controller;
+pub mod freewheel;
+pub mod motor;
+pub mod presets;
+pub mod sem_car;
+pub mod simple_ev;
+pub mod transmission;
+
+use std::path::Path;
+
+use serde::Deserialize;
+
+use crate::error::{Error, Result};
+pub use sem_car::{SemCar, SemCarParams};
+pub use simple_ev::SimpleEv;
+
+/// A validated vehicle.
+#[derive(Debug, Clone)]
+pub enum Vehicle {
+    /// Detailed SEM car: motor, freewheel, controller map, cell-level battery.
+    SemCar(Box<SemCar>),
+    /// Simple EV: constant efficiencies and an OCV–R pack.
+    SimpleEv(SimpleEv),
+}
+
+impl Vehicle {
+    /// Vehicle name.
+    pub fn name(&self) -> &str {
+        match self {
+            Vehicle::SemCar(c) => &c.params.name,
+            Vehicle::SimpleEv(e) => &e.name,
+        }
+    }
+
+    /// Total mass [kg].
+    pub fn mass_kg(&self) -> f64 {
+        match self {
+            Vehicle::SemCar(c) => c.body.mass_kg(),
+            Vehicle::SimpleEv(e) => e.mass_kg,
+        }
+    }
+
+    /// The vehicle as an editable TOML document.
+    pub fn to_toml(&self) -> Result<String> {
+        let r = match self {
+            Vehicle::SemCar(c) => toml::to_string(&c.params),
+            Vehicle::SimpleEv(e) => toml::to_string(e),
+        };
+        r.map_err(|e| Error::Parse {
+            path: self.name().into(),
+            message: format!("cannot serialise: {e}"),
+        })
+    }
+
+    /// Loads a vehicle file (`.toml` or `.json`).
+    pub fn from_file(path: &Path) -> Result<Self> {
+        let text = crate::io::read_text(path)?;
+        let is_json = path
+            .extension()
+            .is_some_and(|e| e.eq_ignore_ascii_case("json"));
+        if is_json {
+            Self::from_json_str(path, &text)
+        } else {
+            Self::from_toml_str(path, &text)
+        }
+    }
+
+    /// Parses a TOML vehicle; `path` names it in errors.
+    pub fn from_toml_str(path: &Path, text: &str) -> Result<Self> {
+        if text.trim().is_empty() {
+            return Err(Error::EmptyFile {
+                path: path.into(),
+                expected: "a vehicle (keys `name`, `kind` and the component tables)".into(),
+            });
+        }
+        #[derive(Deserialize)]
+        struct Probe {
+            kind: Option<String>,
+            motor: Option<toml::Value>,
+        }
+        let probe: Probe = toml::from_str(text).map_err(|e| Error::Parse {
+            path: path.into(),
+            message: toml_message(&e, text),
+        })?;
+        let ctx = path.display().to_string();
+        let kind = probe.kind.unwrap_or_else(|| {
+            if probe.motor.is_some() {
+                "sem_car".into()
+            } else {
+                "simple_ev".into()
+            }
+        });
+        match kind.as_str() {
+            "sem_car" => {
+                let p: SemCarParams = toml::from_str(text).map_err(|e| Error::Parse {
+                    path: path.into(),
+                    message: toml_message(&e, text),
+                })?;
+                Ok(Vehicle::SemCar(Box::new(SemCar::new(p, &ctx)?)))
+            }
+            "simple_ev" => {
+                let p: SimpleEv = toml::from_str(text).map_err(|e| Error::Parse {
+                    path: path.into(),
+                    message: toml_message(&e, text),
+                })?;
+                p.validate(&ctx)?;
+                Ok(Vehicle::SimpleEv(p))
+            }
+            other => Err(Error::Parse {
+                path: path.into(),
+                message: format!("key `kind` = \"{other}\": expected \"sem_car\" or \"simple_ev\""),
+            }),
+        }
+    }
+
+    /// Parses a flat JSON simple EV (the `hidden-effects-dev/vehicle.json` format).
+    pub fn from_json_str(path: &Path, text: &str) -> Result<Self> {
+        if text.trim().is_empty() {
+            return Err(Error::EmptyFile {
+                path: path.into(),
+                expected: "a JSON vehicle object".into(),
+            });
+        }
+        let p: SimpleEv = serde_json::from_str(text).map_err(|e| Error::Parse {
+            path: path.into(),
+            message: format!("line {}: {e}", e.line()),
+        })?;
+        p.validate(&path.display().to_string())?;
+        Ok(Vehicle::SimpleEv(p))
+    }
+}
+
+/// A one-line TOML error message with the line number of the offending key.
+pub fn toml_message(e: &toml::de::Error, text: &str) -> String {
+    let msg = e.message().trim().replace('\n', " ");
+    match e.span() {
+        Some(span) => {
+            let line = text[..span.start.min(text.len())].matches('\n').count() + 1;
+            format!("line {line}: {msg}")
+        }
+        None => msg,
+    }
+}

@@ -1,0 +1,432 @@
+//! The reference Shell Eco-marathon car assembled from its components: body, DC motors,
+//! gear pairs, freewheels, PWM controller and battery.
+//!
+//! With the freewheel **engaged** the motor speed is tied to the wheel, ω = G·v/r, and the
+//! electrical loop is solved in closed form (docs/model.md §8):
+//!
+//! ```text
+//! electrical model:  I_m = (d·E − k·ω) / (R + n·d²·r_b/η)     (E, r_b: pack Thevenin source)
+//!                    I_b = n·d·I_m/η,   V_b = E − r_b·I_b
+//! datasheet curve:   T = h·T_s·(1 − ω/n_0),  I_m = T/k + I_0,  P_b = n·V_m·I_m/η,
+//!                    I_b from (E − r_b·I_b)·I_b = P_b
+//! ```
+//!
+//! with η = η(I_m, h) from the controller map (fixed-point iterations). The drive force is
+//! F = n·T·G·η_g/r. While the freewheel **overruns**, the rotor follows
+//! J·dω/dt = T(ω) in closed form (exponential while driven, linear friction spin-down while
+//! the chopper passes no current), see [`SemCar::free_rotor`].
+
+use serde::{Deserialize, Serialize};
+
+use crate::error::Result;
+use crate::vehicle::battery::{Battery, BatteryParams};
+use crate::vehicle::body::Body;
+use crate::vehicle::controller::{Controller, ControllerParams};
+use crate::vehicle::freewheel::Freewheel;
+use crate::vehicle::motor::{DcMotor, DrivenLine, MotorModel};
+use crate::vehicle::transmission::Transmission;
+
+/// Parameters of the SEM car as stored in a vehicle file.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SemCarParams {
+    /// Vehicle name.
+    pub name: String,
+    /// File kind tag, `"sem_car"` (optional).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub kind: Option<String>,
+    /// One-line description.
+    #[serde(default, skip_serializing_if = "String::is_empty")]
+    pub description: String,
+    pub body: Body,
+    pub motor: DcMotor,
+    pub transmission: Transmission,
+    #[serde(default)]
+    pub freewheel: Freewheel,
+    pub controller: ControllerParams,
+    pub battery: BatteryParams,
+}
+
+/// Validated SEM car.
+#[derive(Debug, Clone)]
+pub struct SemCar {
+    pub params: SemCarParams,
+    pub body: Body,
+    pub motor: DcMotor,
+    pub transmission: Transmission,
+    pub freewheel: Freewheel,
+    pub controller: Controller,
+    pub battery: Battery,
+    /// G / r [rad/m]: motor speed per unit of vehicle speed.
+    pub motor_rad_per_m: f64,
+}
+
+/// Every powertrain signal at one instant (per motor where marked).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct DriveState {
+    pub throttle: f64,
+    pub duty: f64,
+    /// Motor speed [rad/s].
+    pub motor_speed_rad_s: f64,
+    /// Armature current of one motor [A].
+    pub motor_current_a: f64,
+    /// Shaft torque of one motor [N·m] (may be ≤ 0: then the freewheel overruns).
+    pub motor_torque_nm: f64,
+    /// Tractive force at the wheels [N].
+    pub drive_force_n: f64,
+    pub controller_efficiency: f64,
+    pub battery_current_a: f64,
+    pub battery_voltage_v: f64,
+    /// Battery terminal power [W].
+    pub battery_power_w: f64,
+    /// Pack chemical power OCV·I [W].
+    pub chemical_power_w: f64,
+    /// Copper loss of all motors [W].
+    pub copper_w: f64,
+    /// No-load (friction) loss of all motors [W].
+    pub no_load_w: f64,
+    /// Gear loss [W].
+    pub gear_w: f64,
+    /// Controller loss [W].
+    pub controller_w: f64,
+    /// Battery internal loss (ohmic + RC) [W].
+    pub battery_internal_w: f64,
+}
+
+/// Result of integrating one free (overrunning) rotor over an interval.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct FreeRotor {
+    /// Duration actually integrated [s] (shorter than asked when the rotor catches the wheel).
+    pub duration_s: f64,
+    /// Rotor speed at the end [rad/s].
+    pub omega_end_rad_s: f64,
+    /// The rotor caught up with the wheel at the end of the interval.
+    pub engaged: bool,
+    /// ∫I dt [A·s], ∫I² dt [A²·s], ∫ω dt [rad], ∫ω·I dt [A·rad] of one motor.
+    pub int_current: f64,
+    pub int_current_sq: f64,
+    pub int_omega: f64,
+    pub int_omega_current: f64,
+}
+
+impl SemCar {
+    /// Validates every component and assembles the car.
+    pub fn new(params: SemCarParams, context: &str) -> Result<Self> {
+        params.body.validate(context)?;
+        params.motor.validate(context)?;
+        params.transmission.validate(context)?;
+        params.freewheel.validate(context)?;
+        let controller = Controller::new(&params.controller, context)?;
+        let battery = Battery::new(&params.battery, context)?;
+        if let Some(k) = &params.kind {
+            if k != "sem_car" {
+                return Err(crate::error::Error::Parse {
+                    path: context.into(),
+                    message: format!("key `kind` = \"{k}\": expected \"sem_car\" for this file"),
+                });
+            }
+        }
+        let motor_rad_per_m = params.transmission.ratio() / params.body.wheel_radius_m;
+        Ok(SemCar {
+            body: params.body.clone(),
+            motor: params.motor.clone(),
+            transmission: params.transmission.clone(),
+            freewheel: params.freewheel.clone(),
+            controller,
+            battery,
+            motor_rad_per_m,
+            params,
+        })
+    }
+
+    /// Number of motors as a float.
+    #[inline]
+    pub fn motor_count(&self) -> f64 {
+        self.motor.count as f64
+    }
+
+    /// Inertial mass with the freewheel engaged: m + n_w·J_w/r² + n·J_m·G²/r² [kg].
+    #[inline]
+    pub fn engaged_mass_kg(&self) -> f64 {
+        self.body.inertial_mass_kg()
+            + self.motor_count()
+                * self.motor.rotor_inertia_kg_m2
+                * self.motor_rad_per_m
+                * self.motor_rad_per_m
+    }
+
+    /// Kinetic energy of the car, wheels and rotors [J].
+    #[inline]
+    pub fn kinetic_energy_j(&self, speed_mps: f64, rotor_speed_rad_s: f64) -> f64 {
+        0.5 * self.body.inertial_mass_kg() * speed_mps * speed_mps
+            + 0.5
+                * self.motor_count()
+                * self.motor.rotor_inertia_kg_m2
+                * rotor_speed_rad_s
+                * rotor_speed_rad_s
+    }
+
+    /// Powertrain state with the freewheel engaged at vehicle speed `speed_mps`.
+    pub fn engaged(&self, throttle: f64, speed_mps: f64, soc: f64, v_rc: f64) -> DriveState {
+        let throttle = throttle.clamp(0.0, 1.0);
+        let n = self.motor_count();
+        let m = &self.motor;
+        let omega = self.motor_rad_per_m * speed_mps.max(0.0);
+        let duty = self.controller.duty(throttle);
+        let mut st = DriveState {
+            throttle,
+            duty,
+            motor_speed_rad_s: omega,
+            controller_efficiency: 1.0,
+            ..Default::default()
+        };
+        let (current, ib, vb, eta, th) = match m.model {
+            MotorModel::Electrical => {
+                if duty <= 0.0 {
+                    (
+                        0.0,
+                        0.0,
+                        self.battery.terminal_voltage_v(soc, v_rc, 0.0),
+                        1.0,
+                        self.battery.thevenin(soc, v_rc, 0.0),
+                    )
+                } else {
+                    // fixed point on η(I); the voltage map's chord resistance also depends on I
+                    let k = m.torque_constant_nm_per_a;
+                    let mut th = self.battery.thevenin(soc, v_rc, 0.0);
+                    let solve = |th: &crate::vehicle::battery::PackThevenin, eta: f64| {
+                        ((duty * th.source_v - k * omega)
+                            / (m.resistance_ohm + n * duty * duty * th.resistance_ohm / eta))
+                            .max(0.0)
+                    };
+                    let mut eta = 0.97;
+                    let mut i = solve(&th, eta);
+                    for _ in 0..2 {
+                        eta = self.controller.efficiency(i, throttle);
+                        if self.battery.has_voltage_map() {
+                            th = self.battery.thevenin(soc, v_rc, n * duty * i / eta);
+                        }
+                        i = solve(&th, eta);
+                    }
+                    let ib = n * duty * i / eta;
+                    let vb = th.source_v - th.resistance_ohm * ib;
+                    (i, ib, vb, eta, th)
+                }
+            }
+            MotorModel::DatasheetCurve => {
+                let t = m.curve_torque_nm(throttle, omega);
+                if throttle <= 0.0 || t <= 0.0 {
+                    st.motor_torque_nm = if throttle <= 0.0 {
+                        -m.friction_torque_nm()
+                    } else {
+                        t
+                    };
+                    let th = self.battery.thevenin(soc, v_rc, 0.0);
+                    let vb = self.battery.terminal_voltage_v(soc, v_rc, 0.0);
+                    st.battery_voltage_v = vb;
+                    let _ = th;
+                    return st;
+                }
+                let i = m.current_from_torque_a(t);
+                let p_motor = n * m.terminal_voltage_v(i, omega) * i;
+                let eta = self.controller.efficiency(i, throttle);
+                let p_batt = p_motor / eta;
+                let ib = self
+                    .battery
+                    .current_for_power_a(soc, v_rc, p_batt)
+                    .unwrap_or_else(|| p_batt / self.battery.thevenin(soc, v_rc, 0.0).source_v);
+                let th = self.battery.thevenin(soc, v_rc, ib);
+                let vb = if ib > 0.0 { p_batt / ib } else { th.source_v };
+                st.duty = (m.terminal_voltage_v(i, omega) / vb).min(1.0);
+                (i, ib, vb, eta, th)
+            }
+        };
+        let torque = m.torque_from_current_nm(current);
+        st.motor_current_a = current;
+        st.motor_torque_nm = if current > 0.0 {
+            torque
+        } else {
+            -m.friction_torque_nm()
+        };
+        st.battery_voltage_v = vb;
+        if current <= 0.0 || torque <= 0.0 {
+            // the freewheel will overrun; the caller switches mode
+            return st;
+        }
+        let g = self.transmission.ratio();
+        let eta_g = self.transmission.efficiency;
+        st.drive_force_n = n * torque * g * eta_g / self.body.wheel_radius_m;
+        st.controller_efficiency = eta;
+        st.battery_current_a = ib;
+        let p_motor = n * m.terminal_voltage_v(current, omega) * current;
+        st.battery_power_w = p_motor / eta;
+        st.chemical_power_w = th.ocv_v * ib;
+        st.copper_w = n * m.resistance_ohm * current * current;
+        st.no_load_w = n * m.friction_torque_nm() * omega;
+        st.gear_w = n * torque * omega * (1.0 - eta_g);
+        st.controller_w = st.battery_power_w - p_motor;
+        st.battery_internal_w = st.chemical_power_w - st.battery_power_w;
+        st
+    }
+
+    /// The driven current/torque line of one motor at `throttle`, fed by the pack at `soc`,
+    /// `v_rc` with all `n` motors drawing alike: the armature sees d·E behind
+    /// R + n·d²·r_b/η (the same loop [`SemCar::engaged`] solves), with η taken at the no-load
+    /// current so that both agree where the torque crosses zero.
+    #[inline]
+    pub fn driven_line(&self, throttle: f64, soc: f64, v_rc: f64) -> Option<DrivenLine> {
+        let t = throttle.clamp(0.0, 1.0);
+        if t <= 0.0 {
+            return None;
+        }
+        let d = self.controller.duty(t);
+        let th = self.battery.thevenin(soc, v_rc, 0.0);
+        let eta = self.controller.efficiency(self.motor.no_load_current_a, t);
+        let series = self.motor_count() * d * d * th.resistance_ohm / eta;
+        self.motor.driven_line(t, d, th.source_v, series)
+    }
+
+    /// Integrates one overrunning rotor from `omega0` for up to `dt_s`, in closed form, and
+    /// stops early when it catches the wheel-side speed `w0 + w_rate·t`.
+    ///
+    /// While the chopper passes current (I = c0 − c1·ω > 0): J·ω' = t0 − t1·ω, so
+    /// ω(t) = ω_ss + (ω0 − ω_ss)·e^(−t1·t/J) with ω_ss = t0/t1. Otherwise only friction acts:
+    /// ω(t) = max(0, ω0 − k·I_0·t/J).
+    pub fn free_rotor(
+        &self,
+        line: Option<DrivenLine>,
+        omega0: f64,
+        dt_s: f64,
+        w0: f64,
+        w_rate: f64,
+    ) -> FreeRotor {
+        let caught = |om: f64, t: f64| self.freewheel.caught_up(om, w0 + w_rate * t);
+        let full = self.rotor_integrals(line, omega0, dt_s);
+        if !caught(full.omega_end_rad_s, dt_s) {
+            return full;
+        }
+        // bisection on the first time the rotor reaches the wheel side
+        let (mut lo, mut hi) = (0.0, dt_s);
+        for _ in 0..60 {
+            let mid = 0.5 * (lo + hi);
+            let r = self.rotor_integrals(line, omega0, mid);
+            if caught(r.omega_end_rad_s, mid) {
+                hi = mid;
+            } else {
+                lo = mid;
+            }
+            if hi - lo < 1e-9 {
+                break;
+            }
+        }
+        let mut r = self.rotor_integrals(line, omega0, hi);
+        r.engaged = true;
+        r
+    }
+
+    fn rotor_integrals(&self, line: Option<DrivenLine>, omega0: f64, tau: f64) -> FreeRotor {
+        let j = self.motor.rotor_inertia_kg_m2;
+        let alpha = self.motor.friction_torque_nm() / j; // friction deceleration [rad/s²]
+        let mut out = FreeRotor {
+            duration_s: tau,
+            ..Default::default()
+        };
+        // friction-only phase
+        // a line whose torque cannot beat friction even at rest leaves the rotor to friction
+        let (omega_cut, driven) = match line {
+            Some(l) if l.c1_a_s_per_rad > 0.0 && l.t0_nm > 0.0 => {
+                (l.c0_a / l.c1_a_s_per_rad, Some(l))
+            }
+            _ => (0.0, None),
+        };
+        let mut omega = omega0.max(0.0);
+        let mut t_left = tau;
+        if omega > omega_cut || driven.is_none() {
+            let target = if driven.is_some() { omega_cut } else { 0.0 };
+            let t_to = if alpha > 0.0 {
+                (omega - target) / alpha
+            } else {
+                f64::INFINITY
+            };
+            let t_f = t_to.min(t_left);
+            out.int_omega += omega * t_f - 0.5 * alpha * t_f * t_f;
+            omega = if t_to <= t_left {
+                target
+            } else {
+                omega - alpha * t_f
+            };
+            t_left -= t_f;
+        }
+        if let (Some(l), true) = (driven, t_left > 0.0) {
+            let b = l.t1_nm_s_per_rad / j;
+            let w_ss = l.t0_nm / l.t1_nm_s_per_rad;
+            let d0 = omega - w_ss;
+            let one_minus_e = -(-b * t_left).exp_m1(); // 1 − e^{−bT}
+            let one_minus_e2 = -(-2.0 * b * t_left).exp_m1();
+            let int_w = w_ss * t_left + d0 * one_minus_e / b;
+            let int_w2 = w_ss * w_ss * t_left
+                + 2.0 * w_ss * d0 * one_minus_e / b
+                + d0 * d0 * one_minus_e2 / (2.0 * b);
+            let (c0, c1) = (l.c0_a, l.c1_a_s_per_rad);
+            out.int_omega += int_w;
+            out.int_current += c0 * t_left - c1 * int_w;
+            out.int_current_sq += c0 * c0 * t_left - 2.0 * c0 * c1 * int_w + c1 * c1 * int_w2;
+            out.int_omega_current += c0 * int_w - c1 * int_w2;
+            omega = w_ss + d0 * (1.0 - one_minus_e);
+        }
+        out.omega_end_rad_s = omega.max(0.0);
+        out
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::vehicle::presets;
+
+    /// The overrunning rotor's electrical input equals copper + friction + ΔKE exactly.
+    #[test]
+    fn free_rotor_energy_closes() {
+        let car = presets::sem_car();
+        let j = car.motor.rotor_inertia_kg_m2;
+        for (throttle, omega0) in [(0.5, 0.0), (0.5, 300.0), (0.0, 300.0), (0.2, 400.0)] {
+            let line = car.driven_line(throttle, 0.9, 0.0);
+            let r = car.free_rotor(line, omega0, 0.3, 1e9, 0.0);
+            let m = &car.motor;
+            let e_in = m.resistance_ohm * r.int_current_sq
+                + m.torque_constant_nm_per_a * r.int_omega_current;
+            let rhs = m.resistance_ohm * r.int_current_sq
+                + m.friction_torque_nm() * r.int_omega
+                + 0.5 * j * (r.omega_end_rad_s.powi(2) - omega0 * omega0);
+            assert!(
+                (e_in - rhs).abs() < 1e-9 * e_in.abs().max(1.0),
+                "h={throttle}: {e_in} vs {rhs}"
+            );
+        }
+    }
+
+    /// With no throttle the rotor spins down linearly at k·I0/J and draws no current.
+    #[test]
+    fn free_rotor_spins_down_on_friction() {
+        let car = presets::sem_car();
+        let alpha = car.motor.friction_torque_nm() / car.motor.rotor_inertia_kg_m2;
+        let r = car.free_rotor(None, 300.0, 0.5, 1e9, 0.0);
+        assert!((r.omega_end_rad_s - (300.0 - alpha * 0.5)).abs() < 1e-9);
+        assert_eq!(r.int_current, 0.0);
+    }
+
+    /// A driven rotor catches a slower wheel within a few time constants.
+    #[test]
+    fn free_rotor_catches_the_wheel() {
+        let car = presets::sem_car();
+        let line = car.driven_line(0.9, 0.9, 0.0);
+        let r = car.free_rotor(line, 0.0, 0.5, 200.0, 0.0);
+        assert!(r.engaged);
+        assert!(
+            (r.omega_end_rad_s - 200.0).abs() < 1e-3,
+            "{}",
+            r.omega_end_rad_s
+        );
+        assert!(r.duration_s < 0.05, "{}", r.duration_s);
+    }
+}

@@ -1,0 +1,171 @@
+//! Simple EV drivetrain for buses, minibuses and logs without throttle (backward mode).
+//!
+//! Exactly the nominal model of `shared/data/hidden-effects-dev` (its `vehicle.json` loads
+//! as it is), docs/model.md §6:
+//!
+//! ```text
+//! F = ½·ρ·C_dA·v² + m·g·C_rr·cos θ (while moving) + m·g·sin θ + m·(1 + f_rot)·a
+//! P_wheel = F·v
+//! P_batt  = P_wheel / η_drive   (P_wheel > 0)
+//!         = P_wheel · η_regen   (P_wheel ≤ 0)      + P_aux at all times
+//! V = OCV − R·I,  P_batt = V·I  →  I = (OCV − √(OCV² − 4·R·P_batt)) / (2R)
+//! ```
+//!
+//! Sources: hidden-effects-dev README (the nominal model); the same structure as the
+//! EV-Fleet-Sim minibus model (propulsion 0.9 / regen 0.65) and VT-CPEM (PHYSICS.md A.3–A.4).
+
+use serde::{Deserialize, Serialize};
+
+use crate::error::{check_non_negative, check_positive, check_range, Result};
+use crate::vehicle::body::GRAVITY_MPS2;
+
+fn default_air_density() -> f64 {
+    1.2
+}
+fn default_initial_soc() -> f64 {
+    0.9
+}
+
+/// Simple EV parameters (a flat file; the keys of `hidden-effects-dev/vehicle.json`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SimpleEv {
+    /// Vehicle name.
+    pub name: String,
+    /// File kind tag, `"simple_ev"` (optional in JSON files).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub kind: Option<String>,
+    /// One-line description.
+    #[serde(default, skip_serializing_if = "String::is_empty")]
+    pub description: String,
+    /// Test mass [kg].
+    pub mass_kg: f64,
+    /// Equivalent rotating mass as a fraction of the mass, f_rot [-].
+    pub rotating_mass_factor: f64,
+    /// Drag area C_d·A [m²].
+    pub cda_m2: f64,
+    /// Rolling-resistance coefficient [-].
+    pub crr: f64,
+    /// Battery-to-wheel efficiency while driving [-].
+    pub drive_efficiency: f64,
+    /// Wheel-to-battery efficiency while braking [-].
+    pub regen_efficiency: f64,
+    /// Auxiliary power drawn at all times [W].
+    pub aux_power_w: f64,
+    /// Pack open-circuit voltage [V].
+    pub battery_ocv_v: f64,
+    /// Pack internal resistance [Ω].
+    pub battery_resistance_ohm: f64,
+    /// Pack capacity [A·h].
+    pub battery_capacity_ah: f64,
+    /// Air density [kg/m³] (default 1.2).
+    #[serde(default = "default_air_density")]
+    pub air_density_kg_m3: f64,
+    /// SoC at the start [-] (default 0.9).
+    #[serde(default = "default_initial_soc")]
+    pub initial_soc: f64,
+}
+
+/// Battery-side powers of the simple EV at one instant [W].
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct SimplePowers {
+    /// Wheel power F·v.
+    pub wheel_w: f64,
+    /// Battery terminal power (load power, including aux).
+    pub battery_w: f64,
+    /// Drive loss P/η − P while driving.
+    pub drive_loss_w: f64,
+    /// Regen loss |P|·(1 − η_r) while braking.
+    pub regen_loss_w: f64,
+}
+
+impl SimpleEv {
+    /// Inertial mass m·(1 + f_rot) [kg].
+    #[inline]
+    pub fn inertial_mass_kg(&self) -> f64 {
+        self.mass_kg * (1.0 + self.rotating_mass_factor)
+    }
+
+    /// Resistive forces (rolling, aero, grade) [N] at speed v.
+    #[inline]
+    pub fn road_forces_n(&self, speed_mps: f64, sin_grade: f64, cos_grade: f64) -> (f64, f64, f64) {
+        let rolling = if speed_mps > 0.0 {
+            self.mass_kg * GRAVITY_MPS2 * self.crr * cos_grade
+        } else {
+            0.0
+        };
+        let aero = 0.5 * self.air_density_kg_m3 * self.cda_m2 * speed_mps * speed_mps;
+        let grade = self.mass_kg * GRAVITY_MPS2 * sin_grade;
+        (rolling, aero, grade)
+    }
+
+    /// Battery powers for wheel power `wheel_w`.
+    #[inline]
+    pub fn powers(&self, wheel_w: f64) -> SimplePowers {
+        if wheel_w > 0.0 {
+            let dc = wheel_w / self.drive_efficiency;
+            SimplePowers {
+                wheel_w,
+                battery_w: dc + self.aux_power_w,
+                drive_loss_w: dc - wheel_w,
+                regen_loss_w: 0.0,
+            }
+        } else {
+            let dc = wheel_w * self.regen_efficiency;
+            SimplePowers {
+                wheel_w,
+                battery_w: dc + self.aux_power_w,
+                drive_loss_w: 0.0,
+                regen_loss_w: dc - wheel_w,
+            }
+        }
+    }
+
+    /// Pack current for terminal power `power_w`: (OCV − √(OCV² − 4RP))/(2R); `None` if the
+    /// pack cannot deliver it.
+    #[inline]
+    pub fn battery_current_a(&self, power_w: f64) -> Option<f64> {
+        let (e, r) = (self.battery_ocv_v, self.battery_resistance_ohm);
+        if r == 0.0 {
+            return Some(power_w / e);
+        }
+        let disc = e * e - 4.0 * r * power_w;
+        if disc < 0.0 {
+            None
+        } else {
+            Some((e - disc.sqrt()) / (2.0 * r))
+        }
+    }
+
+    /// Checks every parameter; errors name the key.
+    pub fn validate(&self, context: &str) -> Result<()> {
+        let c = context;
+        check_positive(c, "mass_kg", self.mass_kg)?;
+        check_range(
+            c,
+            "rotating_mass_factor",
+            self.rotating_mass_factor,
+            0.0,
+            1.0,
+        )?;
+        check_non_negative(c, "cda_m2", self.cda_m2)?;
+        check_range(c, "crr", self.crr, 0.0, 0.1)?;
+        check_range(c, "drive_efficiency", self.drive_efficiency, 1e-3, 1.0)?;
+        check_range(c, "regen_efficiency", self.regen_efficiency, 0.0, 1.0)?;
+        check_non_negative(c, "aux_power_w", self.aux_power_w)?;
+        check_positive(c, "battery_ocv_v", self.battery_ocv_v)?;
+        check_non_negative(c, "battery_resistance_ohm", self.battery_resistance_ohm)?;
+        check_positive(c, "battery_capacity_ah", self.battery_capacity_ah)?;
+        check_range(c, "air_density_kg_m3", self.air_density_kg_m3, 0.5, 1.6)?;
+        check_range(c, "initial_soc", self.initial_soc, 0.0, 1.0)?;
+        if let Some(k) = &self.kind {
+            if k != "simple_ev" {
+                return Err(crate::error::Error::Parse {
+                    path: c.into(),
+                    message: format!("key `kind` = \"{k}\": expected \"simple_ev\" for this file"),
+                });
+            }
+        }
+        Ok(())
+    }
+}
