@@ -1,1 +1,82 @@
-fn main() {}
+//! `ecotwin`: command-line front end of the ecotwin library.
+
+mod cli;
+
+use std::io::Write;
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand};
+
+#[derive(Debug, Parser)]
+#[command(
+    name = "ecotwin",
+    version,
+    about = "Eco-driving optimiser on a checkable EV digital twin"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+enum Command {
+    /// Simulate one run: a strategy on a track (forward) or a speed trace (backward).
+    Simulate(cli::simulate::SimulateArgs),
+    /// List the built-in vehicles, tracks and strategies.
+    Presets,
+    /// Vehicle presets.
+    Vehicle {
+        #[command(subcommand)]
+        action: ShowAction,
+    },
+    /// Track presets.
+    Track {
+        #[command(subcommand)]
+        action: ShowAction,
+    },
+    /// Strategy presets.
+    Strategy {
+        #[command(subcommand)]
+        action: ShowAction,
+    },
+}
+
+#[derive(Debug, Subcommand)]
+enum ShowAction {
+    /// Print the preset's file, ready to edit.
+    Show { name: String },
+}
+
+fn run(cli: Cli, out: &mut dyn Write) -> anyhow::Result<()> {
+    match cli.command {
+        Command::Simulate(args) => cli::simulate::run(&args, out),
+        Command::Presets => cli::presets_cmd::list(out),
+        Command::Vehicle {
+            action: ShowAction::Show { name },
+        } => cli::presets_cmd::show_vehicle(&name, out),
+        Command::Track {
+            action: ShowAction::Show { name },
+        } => cli::presets_cmd::show_track(&name, out),
+        Command::Strategy {
+            action: ShowAction::Show { name },
+        } => cli::presets_cmd::show_strategy(&name, out),
+    }
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let stdout = std::io::stdout();
+    let mut out = stdout.lock();
+    match run(cli, &mut out).and_then(|()| out.flush().map_err(Into::into)) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            if let Some(io) = e.downcast_ref::<std::io::Error>() {
+                if io.kind() == std::io::ErrorKind::BrokenPipe {
+                    return ExitCode::SUCCESS;
+                }
+            }
+            eprintln!("error: {e:#}");
+            ExitCode::FAILURE
+        }
+    }
+}

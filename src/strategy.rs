@@ -238,13 +238,15 @@ impl Strategy {
                                 ),
                             })
                         }
-                        (Index::Distance, _, _) => return Err(Error::Parse {
-                            path: ctx.into(),
-                            message: format!(
+                        (Index::Distance, _, _) => {
+                            return Err(Error::Parse {
+                                path: ctx.into(),
+                                message: format!(
                                 "`{}`: a distance-indexed pulse needs `delay_m` (and no `delay_s`)",
                                 key("delay_m")
                             ),
-                        }),
+                            })
+                        }
                     };
                     let dk = if f.index == Index::Time {
                         "delay_s"

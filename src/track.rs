@@ -163,6 +163,7 @@ impl Track {
             &z,
             csv.column("curvature_1pm"),
             heading_rad.as_deref(),
+            1.0,
         ))
     }
 
@@ -184,7 +185,8 @@ impl Track {
             curvature_smoothing_m: 10.0,
         };
         let l = meta.lap_length_m;
-        Self::build(meta, &[0.0, l], &[0.0, 0.0], None, None)
+        // flat and straight: one grid cell holds it all
+        Self::build(meta, &[0.0, l], &[0.0, 0.0], None, None, l)
     }
 
     /// An open (non-looping) road from distance and elevation samples, smoothed over
@@ -211,7 +213,7 @@ impl Track {
             grade_smoothing_m: smoothing_m,
             curvature_smoothing_m: 10.0,
         };
-        Self::build(meta, distance_m, elevation_m, None, None)
+        Self::build(meta, distance_m, elevation_m, None, None, 1.0)
     }
 
     fn build(
@@ -220,9 +222,10 @@ impl Track {
         z: &[f64],
         curvature: Option<&[f64]>,
         heading_rad: Option<&[f64]>,
+        grid_target_m: f64,
     ) -> Self {
         let lap = meta.lap_length_m;
-        let n = ((lap / 1.0).round() as usize).max(2);
+        let n = ((lap / grid_target_m).round() as usize).max(2);
         let grid = lap / n as f64;
         let closed = meta.closed_loop;
         let n_pts = if closed { n } else { n + 1 };

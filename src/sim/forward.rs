@@ -528,10 +528,20 @@ pub fn simulate_plan(
                 k.ds.throttle = seg_now.throttle(st.t, st.s);
                 k.ds.duty = car.controller.duty(k.ds.throttle);
                 k.ds.motor_speed_rad_s = st.rotor_rad_s;
-                k.ds.battery_current_a = st.last_ib;
-                k.ds.battery_voltage_v =
-                    car.battery.terminal_voltage_v(st.soc, st.v_rc, st.last_ib);
-                k.ds.battery_power_w = k.ds.battery_voltage_v * st.last_ib;
+                // instantaneous current of the free rotor at the end of the step
+                let i_m = car
+                    .driven_line(k.ds.throttle, st.soc, st.v_rc)
+                    .filter(|l| l.t0_nm > 0.0)
+                    .map_or(0.0, |l| {
+                        (l.c0_a - l.c1_a_s_per_rad * st.rotor_rad_s).max(0.0)
+                    });
+                let eta = car.controller.efficiency(i_m, k.ds.throttle);
+                let i_b = car.motor_count() * k.ds.duty * i_m / eta;
+                k.ds.motor_current_a = i_m;
+                k.ds.controller_efficiency = eta;
+                k.ds.battery_current_a = i_b;
+                k.ds.battery_voltage_v = car.battery.terminal_voltage_v(st.soc, st.v_rc, i_b);
+                k.ds.battery_power_w = k.ds.battery_voltage_v * i_b;
                 k
             };
             trace.rows.push(row(&sim, &st, &k, k.a));

@@ -1,0 +1,47 @@
+//! Command-line interface: parses flags, calls the library, prints. No physics here.
+
+pub mod presets_cmd;
+pub mod simulate;
+
+use std::path::{Path, PathBuf};
+
+use anyhow::{Context, Result};
+use ecotwin::strategy::Strategy;
+use ecotwin::track::Track;
+use ecotwin::vehicle::{presets, Vehicle};
+
+/// A `--vehicle/--track/--strategy` argument: a file when it names one, else a preset.
+fn is_file_arg(arg: &str) -> bool {
+    let p = Path::new(arg);
+    p.exists() || arg.contains('/') || [".toml", ".json", ".csv"].iter().any(|e| arg.ends_with(e))
+}
+
+pub fn load_vehicle(arg: &str) -> Result<Vehicle> {
+    if is_file_arg(arg) {
+        Ok(Vehicle::from_file(Path::new(arg))?)
+    } else {
+        Ok(presets::vehicle(arg)?)
+    }
+}
+
+pub fn load_track(arg: &str) -> Result<Track> {
+    if is_file_arg(arg) {
+        Ok(Track::from_toml_file(Path::new(arg))?)
+    } else {
+        Ok(presets::track(arg)?)
+    }
+}
+
+pub fn load_strategy(arg: &str) -> Result<Strategy> {
+    if is_file_arg(arg) {
+        Ok(Strategy::from_file(Path::new(arg))?)
+    } else {
+        Ok(presets::strategy(arg)?)
+    }
+}
+
+/// Writes text atomically, with the path in the error.
+pub fn write_file(path: &PathBuf, text: &str) -> Result<()> {
+    ecotwin::io::write_atomic(path, text.as_bytes())
+        .with_context(|| format!("writing {}", path.display()))
+}

@@ -1,0 +1,148 @@
+//! `ecotwin simulate`: one forward run (strategy on a track) or one backward run (speed trace).
+
+use std::io::Write;
+use std::path::PathBuf;
+
+use anyhow::Result;
+use clap::Args;
+use ecotwin::sim::{simulate, simulate_backward, SimOptions, SpeedTrace, Summary};
+use ecotwin::vehicle::presets;
+
+#[derive(Debug, Args)]
+pub struct SimulateArgs {
+    /// Vehicle file (.toml, or .json for a flat simple EV) or preset name.
+    #[arg(long, default_value = presets::DEFAULT_VEHICLE)]
+    pub vehicle: String,
+    /// Track file (.toml) or preset name. With --cycle, only used when given explicitly.
+    #[arg(long)]
+    pub track: Option<String>,
+    /// Strategy file (.toml) or preset name (forward mode).
+    #[arg(long)]
+    pub strategy: Option<String>,
+    /// Speed trace CSV (time_s and speed_mps|speed_kmh|speed_mph [, elevation_m]): backward mode.
+    #[arg(long)]
+    pub cycle: Option<PathBuf>,
+    /// Gaussian smoothing of a measured speed trace [s] (backward mode; 0 = off).
+    #[arg(long, default_value_t = 0.0)]
+    pub speed_smoothing_s: f64,
+    /// Smoothing window of a logged elevation over distance [m] (backward mode).
+    #[arg(long, default_value_t = 100.0)]
+    pub elevation_smoothing_m: f64,
+    /// Integration step [s] (forward mode).
+    #[arg(long, default_value_t = ecotwin::sim::DEFAULT_STEP_S)]
+    pub step_s: f64,
+    /// Battery current limit [A] (default: the pack's maximum).
+    #[arg(long)]
+    pub current_limit_a: Option<f64>,
+    /// Write the full trace (every signal at every step) to this CSV file.
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Print one JSON object instead of the table.
+    #[arg(long)]
+    pub json: bool,
+}
+
+pub fn run(args: &SimulateArgs, out: &mut dyn Write) -> Result<()> {
+    if !(args.step_s > 0.0 && args.step_s <= 1.0) {
+        anyhow::bail!("--step-s {}: expected a step in (0, 1] s", args.step_s);
+    }
+    let vehicle = super::load_vehicle(&args.vehicle)?;
+    let opts = SimOptions {
+        step_s: args.step_s,
+        record_trace: args.out.is_some(),
+        current_limit_a: args.current_limit_a,
+        ..SimOptions::default()
+    };
+    let (summary, trace) = if let Some(cycle) = &args.cycle {
+        if args.strategy.is_some() {
+            anyhow::bail!("--strategy and --cycle exclude each other: a speed trace already fixes the driving");
+        }
+        let trace = SpeedTrace::from_csv(cycle)?.smoothed(args.speed_smoothing_s);
+        let road = match &args.track {
+            Some(t) => Some(super::load_track(t)?),
+            None => trace.road(args.elevation_smoothing_m),
+        };
+        simulate_backward(&vehicle, &trace, road.as_ref(), &opts)?
+    } else {
+        let track = super::load_track(args.track.as_deref().unwrap_or(presets::DEFAULT_TRACK))?;
+        let strategy = super::load_strategy(
+            args.strategy
+                .as_deref()
+                .unwrap_or(presets::DEFAULT_STRATEGY),
+        )?;
+        simulate(&vehicle, &track, &strategy, &opts)?
+    };
+    if let Some(path) = &args.out {
+        super::write_file(path, &trace.to_csv())?;
+    }
+    if args.json {
+        writeln!(out, "{}", serde_json::to_string_pretty(&summary)?)?;
+    } else {
+        print_summary(&summary, out)?;
+        if let Some(path) = &args.out {
+            writeln!(out, "trace: {} ({} rows)", path.display(), trace.rows.len())?;
+        }
+    }
+    Ok(())
+}
+
+/// The human-readable summary table.
+pub fn print_summary(s: &Summary, out: &mut dyn Write) -> Result<()> {
+    writeln!(
+        out,
+        "vehicle {}  track {}  driving {}",
+        s.vehicle, s.track, s.strategy
+    )?;
+    writeln!(
+        out,
+        "  energy            {:>10.1} J  ({:.2} Wh)",
+        s.energy_j,
+        s.energy_j / 3600.0
+    )?;
+    writeln!(out, "  distance          {:>10.1} m", s.distance_m)?;
+    let limit = s
+        .time_limit_s
+        .map(|t| format!(" (limit {t:.1} s)"))
+        .unwrap_or_default();
+    writeln!(out, "  time              {:>10.1} s{limit}", s.time_s)?;
+    writeln!(out, "  efficiency        {:>10.1} km/kWh", s.km_per_kwh)?;
+    writeln!(
+        out,
+        "  peak battery      {:>10.2} A  (limit {:.1} A)",
+        s.max_battery_current_a, s.current_limit_a
+    )?;
+    writeln!(out, "  final SoC         {:>10.4}", s.final_soc)?;
+    writeln!(
+        out,
+        "  feasible          {:>10}",
+        if s.feasible { "yes" } else { "no" }
+    )?;
+    for v in &s.violations {
+        writeln!(out, "    violation: {v}")?;
+    }
+    writeln!(out, "  energy balance (J):")?;
+    writeln!(
+        out,
+        "    battery chemical {:>10.1}",
+        s.battery_chemical_energy_j
+    )?;
+    writeln!(out, "    kinetic change   {:>10.1}", s.delta_kinetic_j)?;
+    writeln!(out, "    grade (potential){:>10.1}", s.delta_potential_j)?;
+    let total = s.battery_chemical_energy_j.max(1e-9);
+    for (name, e) in &s.losses_j {
+        if *e != 0.0 {
+            writeln!(
+                out,
+                "    {name:<16} {e:>10.1}  {:>5.1} %",
+                100.0 * e / total
+            )?;
+        }
+    }
+    writeln!(
+        out,
+        "    balance error    {:>10.3}  ({:.4} %)",
+        s.balance_error_j,
+        100.0 * s.balance_error_rel()
+    )?;
+    Ok(())
+}

@@ -1,0 +1,315 @@
+//! Physics checks of the digital twin: energy balance, analytic cases, limits, step size.
+
+use std::path::Path;
+
+use ecotwin::sim::{simulate, simulate_backward, SimOptions, SpeedTrace, Summary};
+use ecotwin::strategy::Strategy;
+use ecotwin::track::{parse_meta, Track};
+use ecotwin::vehicle::{presets, Vehicle};
+
+fn car() -> Vehicle {
+    presets::vehicle("sem-uc").unwrap()
+}
+
+fn run(track: &str, strategy: &str, step_s: f64, record: bool) -> (Summary, ecotwin::sim::Trace) {
+    let opts = SimOptions {
+        step_s,
+        record_trace: record,
+        ..SimOptions::default()
+    };
+    simulate(
+        &car(),
+        &presets::track(track).unwrap(),
+        &presets::strategy(strategy).unwrap(),
+        &opts,
+    )
+    .unwrap()
+}
+
+/// Battery energy = ΔKE + ΔPE + Σ losses within 0.1 % on every shipped strategy and track.
+/// ΔPE is m·g·Δh from the track profile and ΔKE from the final state, so this checks the
+/// integration of every force, not just the bookkeeping.
+#[test]
+fn energy_balance_closes_on_every_shipped_strategy_and_track() {
+    for (track, _, _) in presets::TRACKS {
+        for (strategy, _) in presets::STRATEGIES {
+            let (s, _) = run(track, strategy, ecotwin::sim::DEFAULT_STEP_S, false);
+            let rel = s.balance_error_rel();
+            assert!(
+                rel < 1e-3,
+                "{track}/{strategy}: balance error {:.3} J ({:.4} %)",
+                s.balance_error_j,
+                100.0 * rel
+            );
+            // the terminal energy is the chemical energy less the internal loss
+            let internal = s.losses_j["battery_internal"];
+            assert!(
+                (s.battery_chemical_energy_j - internal - s.energy_j).abs() < 1e-6 * s.energy_j
+            );
+            assert!(s.energy_j > 0.0);
+        }
+    }
+}
+
+/// The grade work integrated along the lap equals m·g·Δh of the smoothed profile.
+#[test]
+fn grade_work_matches_potential_energy_on_the_hilly_track() {
+    let (s, tr) = run(
+        "hilly-test",
+        "reference",
+        ecotwin::sim::DEFAULT_STEP_S,
+        true,
+    );
+    let last = tr.rows.last().unwrap();
+    let grade_work = last.energy.get(ecotwin::sim::Flow::GradeWork);
+    let scale = 162.0 * 9.81 * 20.0; // m·g·(elevation range)
+    assert!(
+        (grade_work - s.delta_potential_j).abs() < 1e-3 * scale,
+        "{grade_work} vs {}",
+        s.delta_potential_j
+    );
+}
+
+/// Halving the default step changes the lap energy by less than 0.1 %.
+#[test]
+fn halving_the_step_changes_lap_energy_by_less_than_a_tenth_of_a_percent() {
+    for (track, strategy) in [
+        ("sem-london-2017", "reference"),
+        ("sem-london-2017", "reference-distance"),
+        ("brooklands-like", "reference-brooklands"),
+        ("hilly-test", "reference"),
+    ] {
+        let dt = ecotwin::sim::DEFAULT_STEP_S;
+        let (a, _) = run(track, strategy, dt, false);
+        let (b, _) = run(track, strategy, dt / 2.0, false);
+        let rel = (a.energy_j - b.energy_j).abs() / b.energy_j;
+        assert!(
+            rel < 1e-3,
+            "{track}/{strategy}: {} J vs {} J ({:.4} %)",
+            a.energy_j,
+            b.energy_j,
+            100.0 * rel
+        );
+    }
+}
+
+fn straight_flat(length_m: f64) -> Track {
+    let meta = parse_meta(
+        Path::new("straight.toml"),
+        &format!("name='straight'\nprofile_csv='s.csv'\nclosed_loop=false\nlap_length_m={length_m}\nstanding_start=false\nfinal_stop=false\n"),
+    )
+    .unwrap();
+    Track::from_parts(
+        meta,
+        Path::new("s.csv"),
+        &format!("distance_m,elevation_m\n0,0\n{length_m},0\n"),
+    )
+    .unwrap()
+}
+
+/// A coast-down from 30 km/h on flat ground follows the closed form of
+/// m_eff·dv/dt = −(A + B·v²), A = m·g·C_rr, B = ½·ρ·C_dA:
+/// v(t) = √(A/B)·tan(atan(v0·√(B/A)) − √(A·B)·t/m_eff).
+#[test]
+fn coast_down_matches_the_closed_form() {
+    let vehicle = car();
+    let Vehicle::SemCar(c) = &vehicle else {
+        unreachable!()
+    };
+    let track = straight_flat(5000.0);
+    let coast = Strategy::from_toml_str(
+        Path::new("coast.toml"),
+        "name='coast'\nindex='time'\n[table]\ntime_s=[0,1]\nthrottle=[0,0]\n",
+    )
+    .unwrap();
+    let v0 = 30.0 / 3.6;
+    let opts = SimOptions {
+        record_trace: true,
+        initial_speed_mps: v0,
+        max_time_s: Some(120.0),
+        ..SimOptions::default()
+    };
+    let (_, tr) = simulate(&vehicle, &track, &coast, &opts).unwrap();
+    let m = c.body.inertial_mass_kg();
+    let a = c.body.mass_kg() * 9.81 * c.body.crr;
+    let b = 0.5 * c.body.air_density_kg_m3 * c.body.cda_m2;
+    let closed =
+        |t: f64| (a / b).sqrt() * ((v0 * (b / a).sqrt()).atan() - (a * b).sqrt() * t / m).tan();
+    let mut checked = 0;
+    for r in tr.rows.iter().filter(|r| r.time_s > 0.0) {
+        let v = closed(r.time_s);
+        assert!(
+            (r.speed_mps - v).abs() < 1e-5 * v0,
+            "t = {}: {} vs {v}",
+            r.time_s,
+            r.speed_mps
+        );
+        assert!(!r.engaged && r.battery_current_a == 0.0 && r.drive_force_n == 0.0);
+        checked += 1;
+    }
+    assert!(checked > 1000);
+}
+
+/// The freewheel never transmits negative torque, no current flows while the throttle is
+/// closed, and the reported peak current bounds every step.
+#[test]
+fn freewheel_and_current_limits_hold_along_the_lap() {
+    for strategy in ["reference", "reference-distance"] {
+        let (s, tr) = run(
+            "sem-london-2017",
+            strategy,
+            ecotwin::sim::DEFAULT_STEP_S,
+            true,
+        );
+        let mut coasting = 0;
+        for r in &tr.rows {
+            assert!(
+                r.drive_force_n >= 0.0,
+                "negative drive force at t = {}",
+                r.time_s
+            );
+            if !r.engaged {
+                assert_eq!(
+                    r.drive_force_n, 0.0,
+                    "overrunning freewheel transmits force at t = {}",
+                    r.time_s
+                );
+            }
+            if r.throttle == 0.0 {
+                assert_eq!(
+                    r.battery_current_a, 0.0,
+                    "current while coasting at t = {}",
+                    r.time_s
+                );
+                assert_eq!(r.motor_current_a, 0.0);
+                coasting += 1;
+            }
+            assert!(r.battery_current_a <= s.max_battery_current_a + 1e-9);
+        }
+        assert!(coasting > 100, "{strategy}: the reference lap coasts");
+        assert!(s.feasible, "{strategy}: {:?}", s.violations);
+        assert!(s.max_battery_current_a <= s.current_limit_a);
+    }
+}
+
+/// The rotor spins down on its own while the car coasts: after a pulse the motor speed
+/// falls below the wheel-side speed.
+#[test]
+fn motor_spins_down_while_the_wheel_coasts() {
+    let (_, tr) = run(
+        "sem-london-2017",
+        "reference",
+        ecotwin::sim::DEFAULT_STEP_S,
+        true,
+    );
+    let Vehicle::SemCar(c) = car() else {
+        unreachable!()
+    };
+    let slower = tr
+        .rows
+        .iter()
+        .filter(|r| {
+            !r.engaged
+                && r.speed_mps > 1.0
+                && r.motor_speed_rad_s < 0.5 * c.motor_rad_per_m * r.speed_mps
+        })
+        .count();
+    assert!(slower > 50, "{slower}");
+}
+
+/// Same inputs, same result, to the bit.
+#[test]
+fn simulation_is_deterministic() {
+    let (a, _) = run(
+        "sem-london-2017",
+        "reference",
+        ecotwin::sim::DEFAULT_STEP_S,
+        false,
+    );
+    let (b, _) = run(
+        "sem-london-2017",
+        "reference",
+        ecotwin::sim::DEFAULT_STEP_S,
+        false,
+    );
+    assert_eq!(a, b);
+}
+
+/// On the published-like lap the reference strategy uses lap energy of the same order as the
+/// published race lap (26.6 kJ, 192 km/kWh).
+#[test]
+fn brooklands_reference_lap_is_of_the_published_order() {
+    let (s, _) = run(
+        "brooklands-like",
+        "reference-brooklands",
+        ecotwin::sim::DEFAULT_STEP_S,
+        false,
+    );
+    assert!(s.feasible, "{:?}", s.violations);
+    assert!(
+        s.energy_j > 0.5 * 26_600.0 && s.energy_j < 2.0 * 26_600.0,
+        "{}",
+        s.energy_j
+    );
+}
+
+/// Backward mode reproduces the nominal-model battery energy of the "none" case of the
+/// development telemetry within 2 % (speed smoothed with σ = 1 s, elevation over 100 m).
+#[test]
+fn backward_mode_reproduces_the_dev_data_none_case() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data/hidden-effects-dev");
+    if !dir.exists() {
+        eprintln!(
+            "skipped: {} not found (the development data lives outside the repository)",
+            dir.display()
+        );
+        return;
+    }
+    let vehicle = Vehicle::from_file(&dir.join("case_01/vehicle.json")).unwrap();
+    let answers: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("answers/case_01.json")).unwrap())
+            .unwrap();
+    assert_eq!(answers["effect"], "none");
+    for (k, trip) in answers["trips"].as_array().unwrap().iter().enumerate() {
+        let trace = SpeedTrace::from_csv(&dir.join(format!("case_01/trip_{:02}.csv", k + 1)))
+            .unwrap()
+            .smoothed(1.0);
+        let road = trace.road(100.0);
+        let (s, _) =
+            simulate_backward(&vehicle, &trace, road.as_ref(), &SimOptions::default()).unwrap();
+        let truth = trip["energy_j"].as_f64().unwrap();
+        let err = (s.energy_j - truth) / truth;
+        assert!(
+            err.abs() < 0.02,
+            "trip {}: {} J vs {truth} J ({:.2} %)",
+            k + 1,
+            s.energy_j,
+            100.0 * err
+        );
+        assert!(
+            s.balance_error_rel() < 1e-9,
+            "backward ledger closes exactly"
+        );
+    }
+}
+
+/// Backward mode on a shipped drive cycle: the simple EV's ledger closes exactly and the
+/// SEM car refuses speeds its motors cannot reach.
+#[test]
+fn backward_mode_on_a_drive_cycle() {
+    let csv = "time_s,speed_kmh\n0,0\n10,20\n20,20\n30,0\n";
+    let trace = SpeedTrace::from_csv_str(Path::new("c.csv"), csv).unwrap();
+    let bev = presets::vehicle("compact-bev").unwrap();
+    let (s, _) = simulate_backward(&bev, &trace, None, &SimOptions::default()).unwrap();
+    assert!(s.balance_error_rel() < 1e-12);
+    assert!((s.distance_m - 20.0 / 3.6 * 20.0).abs() < 1e-9);
+    let fast =
+        SpeedTrace::from_csv_str(Path::new("c.csv"), "time_s,speed_kmh\n0,0\n10,60\n20,60\n")
+            .unwrap();
+    let (s, _) = simulate_backward(&car(), &fast, None, &SimOptions::default()).unwrap();
+    assert!(
+        !s.feasible && s.violations.iter().any(|v| v.contains("full throttle")),
+        "{:?}",
+        s.violations
+    );
+}
