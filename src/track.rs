@@ -89,9 +89,11 @@ pub struct Track {
     pub meta: TrackMeta,
     /// Grid spacing [m].
     pub grid_m: f64,
+    inv_grid: f64,
     elevation_m: Vec<f64>,
-    sin_grade: Vec<f64>,
     curvature_1pm: Vec<f64>,
+    /// [elevation, sin θ, cos θ, κ] per grid node, for one bounds check per lookup.
+    nodes: Vec<[f64; 4]>,
     /// Raw elevation samples as read (distance, elevation), for plots and reports.
     pub raw_distance_m: Vec<f64>,
     pub raw_elevation_m: Vec<f64>,
@@ -237,7 +239,7 @@ impl Track {
         let z_grid = sample(z);
         let w_z = ((meta.grade_smoothing_m / grid).round() as usize).max(1);
         let elevation = smooth_box(&smooth_box(&z_grid, w_z, closed), w_z, closed);
-        let sin_grade = derivative(&elevation, grid, closed)
+        let sin_grade: Vec<f64> = derivative(&elevation, grid, closed)
             .into_iter()
             .map(|g| g.clamp(-0.5, 0.5))
             .collect();
@@ -267,12 +269,19 @@ impl Track {
             vec![0.0; n_pts]
         };
         let curvature_1pm = smooth_box(&smooth_box(&curv_raw, w_k, closed), w_k, closed);
+        let nodes = (0..elevation.len())
+            .map(|i| {
+                let g = sin_grade[i];
+                [elevation[i], g, (1.0 - g * g).sqrt(), curvature_1pm[i]]
+            })
+            .collect();
         Track {
             meta,
             grid_m: grid,
+            inv_grid: 1.0 / grid,
             elevation_m: elevation,
-            sin_grade,
             curvature_1pm,
+            nodes,
             raw_distance_m: d.to_vec(),
             raw_elevation_m: z.to_vec(),
         }
@@ -298,22 +307,25 @@ impl Track {
     #[inline]
     pub fn at(&self, s_m: f64) -> TrackPoint {
         let n = self.elevation_m.len();
+        let nf = n as f64;
         let (i0, i1, t) = if self.meta.closed_loop {
-            let u = (s_m / self.grid_m).rem_euclid(n as f64);
+            let mut u = s_m * self.inv_grid;
+            if !(0.0..nf).contains(&u) {
+                u = u.rem_euclid(nf);
+            }
             let i = (u as usize).min(n - 1);
             (i, if i + 1 == n { 0 } else { i + 1 }, u - i as f64)
         } else {
-            let u = (s_m / self.grid_m).clamp(0.0, (n - 1) as f64);
+            let u = (s_m * self.inv_grid).clamp(0.0, nf - 1.0);
             let i = (u as usize).min(n - 2);
             (i, i + 1, u - i as f64)
         };
-        let lerp = |v: &[f64]| v[i0] + t * (v[i1] - v[i0]);
-        let sin_grade = lerp(&self.sin_grade);
+        let (a, b) = (&self.nodes[i0], &self.nodes[i1]);
         TrackPoint {
-            elevation_m: lerp(&self.elevation_m),
-            sin_grade,
-            cos_grade: (1.0 - sin_grade * sin_grade).sqrt(),
-            curvature_1pm: lerp(&self.curvature_1pm),
+            elevation_m: a[0] + t * (b[0] - a[0]),
+            sin_grade: a[1] + t * (b[1] - a[1]),
+            cos_grade: a[2] + t * (b[2] - a[2]),
+            curvature_1pm: a[3] + t * (b[3] - a[3]),
         }
     }
 

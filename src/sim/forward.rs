@@ -77,6 +77,8 @@ struct Attempt {
     max_ib: f64,
     release: bool,
     engage: bool,
+    /// Fraction at which the free rotor catches the wheel and engages, if inside the step.
+    catch_frac: Option<f64>,
 }
 
 struct Sim<'a> {
@@ -222,6 +224,7 @@ impl<'a> Sim<'a> {
             max_ib: k1.ds.battery_current_a.max(k2.ds.battery_current_a),
             release,
             engage: false,
+            catch_frac: None,
         }
     }
 
@@ -232,8 +235,10 @@ impl<'a> Sim<'a> {
         seg: &Segment,
         dt: f64,
         s_limit: f64,
+        catch_at_end: bool,
     ) -> Attempt {
         let car = self.car;
+        let mut catch_frac = None;
         let s1 = st.s + dt * st.v;
         let v1 = (st.v + dt * k1.a).max(0.0);
         let k2 = self.eval_free(s1, v1, st.v_rc);
@@ -265,6 +270,13 @@ impl<'a> Sim<'a> {
                 engage = true;
             }
             car.free_rotor(line, st.rotor_rad_s, dt, f64::INFINITY, 0.0)
+        } else if catch_at_end {
+            // this step was shortened to end where the rotor catches the wheel
+            engage = true;
+            car.free_rotor(line, st.rotor_rad_s, dt, f64::INFINITY, 0.0)
+        } else if self.torque_at_wheel(seg.throttle(new.t, new.s), st, w_end) <= ENGAGE_TORQUE_NM {
+            // the motor could not drive the wheel even at the end of the step: no catch search
+            car.free_rotor(line, st.rotor_rad_s, dt, f64::INFINITY, 0.0)
         } else {
             let r = car.free_rotor(line, st.rotor_rad_s, dt, w0, w_rate);
             if r.engaged {
@@ -278,6 +290,7 @@ impl<'a> Sim<'a> {
                     engage = true;
                     if r.duration_s < dt * (1.0 - 1e-12) {
                         let f = r.duration_s / dt;
+                        catch_frac = Some(f);
                         event_frac = Some(event_frac.map_or(f, |g| g.min(f)));
                     }
                     r
@@ -329,6 +342,7 @@ impl<'a> Sim<'a> {
             max_ib,
             release: false,
             engage,
+            catch_frac,
         }
     }
 }
@@ -476,20 +490,21 @@ pub fn simulate_plan(
             st.rotor_rad_s = car.motor_rad_per_m * st.v;
             continue;
         }
-        let attempt = |dt: f64| {
+        let attempt = |dt: f64, catch_at_end: bool| {
             if st.engaged {
                 sim.attempt_engaged(&st, &k1, &seg, dt, s_limit)
             } else {
-                sim.attempt_free(&st, &k1, &seg, dt, s_limit)
+                sim.attempt_free(&st, &k1, &seg, dt, s_limit, catch_at_end)
             }
         };
-        let mut a = attempt(dt);
+        let mut a = attempt(dt, false);
         let mut forced = false;
         for _ in 0..3 {
             match a.event_frac {
                 Some(f) if f < 1.0 - 1e-9 => {
+                    let catch_at_end = a.catch_frac.is_some_and(|c| c <= f);
                     dt = (dt * f).max(MIN_STEP_S);
-                    a = attempt(dt);
+                    a = attempt(dt, catch_at_end);
                     forced = true;
                 }
                 _ => break,

@@ -22,7 +22,7 @@ pub use trace::{Trace, TraceRow};
 
 /// Default integration step [s]. Chosen for accuracy: halving it changes the reference lap
 /// energy by well under 0.1 % (tests/sim_physics.rs).
-pub const DEFAULT_STEP_S: f64 = 0.1;
+pub const DEFAULT_STEP_S: f64 = 0.2;
 
 /// Simulation settings.
 #[derive(Debug, Clone, PartialEq)]

@@ -305,6 +305,17 @@ impl SemCar {
         if !caught(full.omega_end_rad_s, dt_s) {
             return full;
         }
+        // caught at the very end (a step already shortened to this event): no search
+        let near = dt_s * (1.0 - 1e-6);
+        if !caught(
+            self.rotor_integrals(line, omega0, near).omega_end_rad_s,
+            near,
+        ) {
+            return FreeRotor {
+                engaged: true,
+                ..full
+            };
+        }
         // bisection on the first time the rotor reaches the wheel side
         let (mut lo, mut hi) = (0.0, dt_s);
         for _ in 0..60 {
@@ -315,7 +326,7 @@ impl SemCar {
             } else {
                 lo = mid;
             }
-            if hi - lo < 1e-9 {
+            if hi - lo < 1e-5 * dt_s.max(1e-3) {
                 break;
             }
         }
@@ -362,7 +373,7 @@ impl SemCar {
             let w_ss = l.t0_nm / l.t1_nm_s_per_rad;
             let d0 = omega - w_ss;
             let one_minus_e = -(-b * t_left).exp_m1(); // 1 − e^{−bT}
-            let one_minus_e2 = -(-2.0 * b * t_left).exp_m1();
+            let one_minus_e2 = one_minus_e * (2.0 - one_minus_e); // 1 − e^{−2bT}
             let int_w = w_ss * t_left + d0 * one_minus_e / b;
             let int_w2 = w_ss * w_ss * t_left
                 + 2.0 * w_ss * d0 * one_minus_e / b
