@@ -20,6 +20,8 @@ struct Cli {
 
 #[derive(Debug, Subcommand)]
 enum Command {
+    /// Optimise a throttle plan (default: the GA on the built-in car and track).
+    Optimize(cli::optimize::OptimizeArgs),
     /// Simulate one run: a strategy on a track (forward) or a speed trace (backward).
     Simulate(cli::simulate::SimulateArgs),
     /// List the built-in vehicles, tracks and strategies.
@@ -50,6 +52,7 @@ enum ShowAction {
 fn run(cli: Cli, out: &mut dyn Write) -> anyhow::Result<()> {
     match cli.command {
         Command::Simulate(args) => cli::simulate::run(&args, out),
+        Command::Optimize(args) => cli::optimize::run(&args, out),
         Command::Presets => cli::presets_cmd::list(out),
         Command::Vehicle {
             action: ShowAction::Show { name },

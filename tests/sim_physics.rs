@@ -147,7 +147,10 @@ fn coast_down_matches_the_closed_form() {
         assert!(!r.engaged && r.battery_current_a == 0.0 && r.drive_force_n == 0.0);
         checked += 1;
     }
-    assert!(checked as f64 >= 119.0 / ecotwin::sim::DEFAULT_STEP_S, "{checked} rows");
+    assert!(
+        checked as f64 >= 119.0 / ecotwin::sim::DEFAULT_STEP_S,
+        "{checked} rows"
+    );
 }
 
 /// The freewheel never transmits negative torque, no current flows while the throttle is

@@ -1,9 +1,10 @@
 //! Command-line interface: parses flags, calls the library, prints. No physics here.
 
+pub mod optimize;
 pub mod presets_cmd;
 pub mod simulate;
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use anyhow::{Context, Result};
 use ecotwin::strategy::Strategy;
@@ -41,7 +42,7 @@ pub fn load_strategy(arg: &str) -> Result<Strategy> {
 }
 
 /// Writes text atomically, with the path in the error.
-pub fn write_file(path: &PathBuf, text: &str) -> Result<()> {
+pub fn write_file(path: &Path, text: &str) -> Result<()> {
     ecotwin::io::write_atomic(path, text.as_bytes())
         .with_context(|| format!("writing {}", path.display()))
 }

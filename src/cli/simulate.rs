@@ -106,10 +106,15 @@ pub fn print_summary(s: &Summary, out: &mut dyn Write) -> Result<()> {
         .unwrap_or_default();
     writeln!(out, "  time              {:>10.1} s{limit}", s.time_s)?;
     writeln!(out, "  efficiency        {:>10.1} km/kWh", s.km_per_kwh)?;
+    let limit = if s.current_limit_a.is_finite() {
+        format!("limit {:.1} A", s.current_limit_a)
+    } else {
+        "no limit set".to_string()
+    };
     writeln!(
         out,
-        "  peak battery      {:>10.2} A  (limit {:.1} A)",
-        s.max_battery_current_a, s.current_limit_a
+        "  peak battery      {:>10.2} A  ({limit})",
+        s.max_battery_current_a
     )?;
     writeln!(out, "  final SoC         {:>10.4}", s.final_soc)?;
     writeln!(

@@ -124,7 +124,7 @@ impl SpeedTrace {
             n += 1.0;
             let next_moves = i + 1 == d.len() || d[i + 1] > d[i] + 1e-6;
             if next_moves {
-                if dd.last().is_none_or(|&last| d[i] > last + 1e-6) {
+                if dd.last().map_or(true, |&last| d[i] > last + 1e-6) {
                     dd.push(d[i]);
                     zz.push(acc / n);
                 }
@@ -236,19 +236,24 @@ fn intervals<'a>(
     })
 }
 
-fn finish(
-    vehicle: &str,
-    road: &Track,
-    trace_name: &str,
-    ledger: Ledger,
-    distance: f64,
-    time: f64,
+/// Run totals that, with the ledger, make a [`Summary`].
+struct Totals {
+    distance_m: f64,
+    time_s: f64,
     max_ib: f64,
     current_limit: f64,
     min_cell_v: f64,
     final_soc: f64,
     dke: f64,
     dpe: f64,
+}
+
+fn finish(
+    vehicle: &str,
+    road: &Track,
+    trace_name: &str,
+    ledger: Ledger,
+    t: Totals,
     violations: Vec<String>,
 ) -> Summary {
     let energy = ledger.get(Flow::BatteryTerminal);
@@ -259,24 +264,24 @@ fn finish(
         strategy: trace_name.into(),
         energy_j: energy,
         battery_chemical_energy_j: chem,
-        distance_m: distance,
-        time_s: time,
-        km_per_kwh: km_per_kwh(distance, energy),
-        max_battery_current_a: max_ib,
-        current_limit_a: current_limit,
-        min_cell_voltage_v: min_cell_v,
-        final_soc,
+        distance_m: t.distance_m,
+        time_s: t.time_s,
+        km_per_kwh: km_per_kwh(t.distance_m, energy),
+        max_battery_current_a: t.max_ib,
+        current_limit_a: t.current_limit,
+        min_cell_voltage_v: t.min_cell_v,
+        final_soc: t.final_soc,
         feasible: violations.is_empty(),
         violations,
         end_reason: EndReason::EndOfTrace,
         time_limit_s: None,
-        distance_at_time_limit_m: distance,
-        run_distance_m: distance,
+        distance_at_time_limit_m: t.distance_m,
+        run_distance_m: t.distance_m,
         finish_speed_mps: 0.0,
         losses_j: ledger.losses(),
-        delta_kinetic_j: dke,
-        delta_potential_j: dpe,
-        balance_error_j: chem - (dke + dpe + ledger.total_loss_j()),
+        delta_kinetic_j: t.dke,
+        delta_potential_j: t.dpe,
+        balance_error_j: chem - (t.dke + t.dpe + ledger.total_loss_j()),
         steps: 0,
     }
 }
@@ -376,21 +381,17 @@ fn backward_simple(
         ));
     }
     let min_v = ev.battery_ocv_v - ev.battery_resistance_ohm * max_ib;
-    let sum = finish(
-        &ev.name,
-        road,
-        &trace.name,
-        l,
-        s,
-        trace.duration_s(),
+    let totals = Totals {
+        distance_m: s,
+        time_s: trace.duration_s(),
         max_ib,
-        limit,
-        min_v,
-        soc,
+        current_limit: limit,
+        min_cell_v: min_v,
+        final_soc: soc,
         dke,
         dpe,
-        violations,
-    );
+    };
+    let sum = finish(&ev.name, road, &trace.name, l, totals, violations);
     (sum, out)
 }
 
@@ -530,24 +531,20 @@ fn backward_sem(
     }
     let nt = trace.speed_mps.len();
     let dke = 0.5 * m_eff * (trace.speed_mps[nt - 1].powi(2) - trace.speed_mps[0].powi(2));
-    let sum = finish(
-        &car.params.name,
-        road,
-        &trace.name,
-        l,
-        s,
-        trace.duration_s(),
+    let totals = Totals {
+        distance_m: s,
+        time_s: trace.duration_s(),
         max_ib,
-        limit,
-        if min_cell_v.is_finite() {
+        current_limit: limit,
+        min_cell_v: if min_cell_v.is_finite() {
             min_cell_v
         } else {
             0.0
         },
-        soc,
+        final_soc: soc,
         dke,
         dpe,
-        violations,
-    );
+    };
+    let sum = finish(&car.params.name, road, &trace.name, l, totals, violations);
     (sum, out)
 }

@@ -471,13 +471,13 @@ pub fn simulate_plan(
                 break;
             }
         }
-        if !st.engaged && sim.pinned(&st) {
-            if sim.torque_at_wheel(seg.throttle(st.t, st.s), &st, car.motor_rad_per_m * st.v)
+        if !st.engaged
+            && sim.pinned(&st)
+            && sim.torque_at_wheel(seg.throttle(st.t, st.s), &st, car.motor_rad_per_m * st.v)
                 > ENGAGE_TORQUE_NM
-            {
-                st.engaged = true;
-                st.rotor_rad_s = car.motor_rad_per_m * st.v;
-            }
+        {
+            st.engaged = true;
+            st.rotor_rad_s = car.motor_rad_per_m * st.v;
         }
         let k1 = if st.engaged {
             sim.eval_engaged(&seg, st.t, st.s, st.v, st.soc, st.v_rc)

@@ -392,7 +392,6 @@ impl SemCar {
 
 #[cfg(test)]
 mod tests {
-    use super::*;
     use crate::vehicle::presets;
 
     /// The overrunning rotor's electrical input equals copper + friction + ΔKE exactly.

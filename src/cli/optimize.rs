@@ -1,0 +1,353 @@
+//! `ecotwin optimize [ga]`: the genetic algorithm on a lap, with progress, history,
+//! checkpoint (Ctrl-C keeps the best so far, `--resume` continues) and result files.
+
+use std::io::Write;
+use std::path::PathBuf;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+use std::time::Duration;
+
+use anyhow::{bail, Context, Result};
+use clap::{Args, ValueEnum};
+use ecotwin::optimize::encoding::Encoding;
+use ecotwin::optimize::ga::{self, GaSettings, GaState, LapProblem, LapSettings, Termination};
+use ecotwin::optimize::observer::{
+    CheckpointObserver, HistoryObserver, Observer, ProgressObserver,
+};
+use ecotwin::sim::{simulate, SimOptions, Summary};
+use ecotwin::vehicle::{presets, Vehicle};
+use serde::Serialize;
+
+/// Optimisation method.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum Method {
+    /// Genetic algorithm over binary-coded pulses (the published method).
+    Ga,
+}
+
+/// Pulse start positions: in time or at track positions.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum IndexArg {
+    Time,
+    Distance,
+}
+
+#[derive(Debug, Args)]
+pub struct OptimizeArgs {
+    /// Method (only `ga` for now).
+    #[arg(value_enum, default_value = "ga")]
+    pub method: Method,
+    /// Vehicle file or preset (must have a motor model).
+    #[arg(long, default_value = presets::DEFAULT_VEHICLE)]
+    pub vehicle: String,
+    /// Track file or preset.
+    #[arg(long, default_value = presets::DEFAULT_TRACK)]
+    pub track: String,
+    /// Reference strategy (file or preset) the improvement is measured against.
+    #[arg(long, default_value = presets::DEFAULT_STRATEGY)]
+    pub reference: String,
+    /// Individuals per generation.
+    #[arg(long, default_value_t = 100)]
+    pub population: usize,
+    /// Generations after the initial one.
+    #[arg(long, default_value_t = 200)]
+    pub generations: usize,
+    /// Stop after this many generations without improvement.
+    #[arg(long)]
+    pub stall_generations: Option<usize>,
+    /// Stop after this much wall time [s].
+    #[arg(long)]
+    pub wall_time_s: Option<f64>,
+    /// Maximum number of pulses.
+    #[arg(long, default_value_t = 12)]
+    pub max_pulses: usize,
+    /// Pulse start delays in time (s) or as track-position gaps (m).
+    #[arg(long, value_enum, default_value = "time")]
+    pub index: IndexArg,
+    /// Distance resolution of a distance-indexed delay code [m].
+    #[arg(long, default_value_t = 10.0)]
+    pub distance_step_m: f64,
+    /// Battery current limit [A] (default: the pack's maximum).
+    #[arg(long)]
+    pub current_limit_a: Option<f64>,
+    /// Random seed.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Worker threads (default: all cores). The result does not depend on it.
+    #[arg(long)]
+    pub threads: Option<usize>,
+    /// Output directory.
+    #[arg(long, default_value = "out/optimize")]
+    pub out: PathBuf,
+    /// Continue from the checkpoint in the output directory.
+    #[arg(long)]
+    pub resume: bool,
+    /// Print one JSON object instead of the table (the progress bar still goes to stderr).
+    #[arg(long)]
+    pub json: bool,
+    /// Hide the progress bar.
+    #[arg(long)]
+    pub quiet: bool,
+}
+
+/// The JSON summary of an optimisation (also written to `summary.json`).
+#[derive(Debug, Serialize)]
+pub struct OptimizeSummary {
+    pub method: &'static str,
+    pub vehicle: String,
+    pub track: String,
+    pub index: &'static str,
+    pub energy_j: f64,
+    pub km_per_kwh: f64,
+    pub reference_energy_j: f64,
+    pub reference_km_per_kwh: f64,
+    /// Efficiency gain over the reference, (km/kWh / km/kWh_ref − 1)·100.
+    pub improvement_pct: f64,
+    /// Energy saved against the reference, (1 − E/E_ref)·100.
+    pub energy_saving_pct: f64,
+    pub feasible: bool,
+    pub violations: Vec<String>,
+    pub max_battery_current_a: f64,
+    pub current_limit_a: f64,
+    /// I_max − peak current [A] (≥ 0 when the current constraint holds).
+    pub current_margin_a: f64,
+    pub distance_m: f64,
+    pub time_s: f64,
+    pub time_limit_s: Option<f64>,
+    /// Time limit − lap time [s] (≥ 0 when the lap is completed in time).
+    pub time_margin_s: Option<f64>,
+    pub evaluations: usize,
+    pub generations: usize,
+    pub wall_s: f64,
+    pub termination: String,
+    pub seed: u64,
+    pub threads: usize,
+    pub strategy_file: PathBuf,
+    pub trace_file: PathBuf,
+    pub history_file: PathBuf,
+    pub checkpoint_file: PathBuf,
+}
+
+pub fn run(args: &OptimizeArgs, out: &mut dyn Write) -> Result<()> {
+    let Vehicle::SemCar(car) = super::load_vehicle(&args.vehicle)? else {
+        bail!("vehicle `{}` has no motor model: the optimiser needs a throttle-driven car (e.g. sem-uc)", args.vehicle);
+    };
+    let track = super::load_track(&args.track)?;
+    if track.time_limit_s().is_none() {
+        bail!("track `{}` has no time limit (time_limit_s or min_average_speed_kmh): the lap time is the GA's constraint", track.meta.name);
+    }
+    let reference = super::load_strategy(&args.reference)?;
+    let encoding = match args.index {
+        IndexArg::Time => Encoding::time(args.max_pulses),
+        IndexArg::Distance => Encoding::distance(args.max_pulses, args.distance_step_m),
+    };
+    let lap = LapSettings {
+        current_limit_a: args.current_limit_a,
+        reference: ga::Reference::Strategy(reference.clone()),
+        ..LapSettings::default()
+    };
+    let problem = LapProblem::new((*car).clone(), track.clone(), encoding, &lap)?;
+    let settings = GaSettings {
+        population_size: args.population,
+        seed: args.seed,
+        ..GaSettings::default()
+    };
+    let stop = Arc::new(AtomicBool::new(false));
+    {
+        let stop = stop.clone();
+        // a second handler cannot be installed in one process; ignore that case
+        let _ = ctrlc::set_handler(move || stop.store(true, Ordering::SeqCst));
+    }
+    let termination = Termination {
+        max_generations: args.generations,
+        stall_generations: args.stall_generations,
+        wall_time: args.wall_time_s.map(Duration::from_secs_f64),
+        stop: Some(stop.clone()),
+    };
+    std::fs::create_dir_all(&args.out)
+        .with_context(|| format!("creating {}", args.out.display()))?;
+    let history_file = args.out.join("history.csv");
+    let checkpoint_file = args.out.join("checkpoint.json");
+    let strategy_file = args.out.join("best-strategy.toml");
+    let trace_file = args.out.join("best-trace.csv");
+    let threads = args
+        .threads
+        .unwrap_or_else(rayon::current_num_threads)
+        .max(1);
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()?;
+    let mut progress = ProgressObserver::new(!args.quiet);
+    let mut history = HistoryObserver::new(&history_file, 10);
+    let mut checkpoint = CheckpointObserver::new(&checkpoint_file, 10);
+    let result = pool.install(|| {
+        let mut observers: [&mut dyn Observer; 3] = [&mut progress, &mut history, &mut checkpoint];
+        if args.resume {
+            let state = GaState::from_checkpoint(&checkpoint_file)?;
+            ga::resume(&problem, state, &termination, &mut observers)
+        } else {
+            ga::run(&problem, &settings, &termination, &mut observers)
+        }
+    })?;
+    if stop.load(Ordering::SeqCst) {
+        eprintln!(
+            "interrupted: best so far kept; continue with `ecotwin optimize --resume --out {}`",
+            args.out.display()
+        );
+    }
+    let best = result
+        .best_strategy
+        .clone()
+        .context("the GA returned no strategy")?;
+    // re-simulate the best plan and the reference exactly as `simulate` does
+    let vehicle = Vehicle::SemCar(car);
+    let opts = SimOptions {
+        record_trace: true,
+        current_limit_a: args.current_limit_a,
+        ..SimOptions::default()
+    };
+    let (sum, trace) = simulate(&vehicle, &track, &best, &opts)?;
+    let (ref_sum, _) = simulate(
+        &vehicle,
+        &track,
+        &reference,
+        &SimOptions {
+            record_trace: false,
+            ..opts.clone()
+        },
+    )?;
+    let mut best_named = best.clone();
+    best_named.description = format!(
+        "GA best on {} (seed {}, {} generations, population {}): {:.1} J, {:.1} km/kWh",
+        track.meta.name,
+        args.seed,
+        result.generations,
+        args.population,
+        sum.energy_j,
+        sum.km_per_kwh
+    );
+    super::write_file(&strategy_file, &best_named.to_toml()?)?;
+    super::write_file(&trace_file, &trace.to_csv())?;
+    let summary = make_summary(
+        args,
+        &sum,
+        &ref_sum,
+        &result,
+        threads,
+        strategy_file,
+        trace_file,
+        history_file,
+        checkpoint_file,
+    );
+    super::write_file(
+        &args.out.join("summary.json"),
+        &serde_json::to_string_pretty(&summary)?,
+    )?;
+    if args.json {
+        writeln!(out, "{}", serde_json::to_string_pretty(&summary)?)?;
+    } else {
+        print_table(&summary, out)?;
+    }
+    Ok(())
+}
+
+#[allow(clippy::too_many_arguments)]
+fn make_summary(
+    args: &OptimizeArgs,
+    sum: &Summary,
+    reference: &Summary,
+    result: &ga::GaResult,
+    threads: usize,
+    strategy_file: PathBuf,
+    trace_file: PathBuf,
+    history_file: PathBuf,
+    checkpoint_file: PathBuf,
+) -> OptimizeSummary {
+    OptimizeSummary {
+        method: "ga",
+        vehicle: sum.vehicle.clone(),
+        track: sum.track.clone(),
+        index: match args.index {
+            IndexArg::Time => "time",
+            IndexArg::Distance => "distance",
+        },
+        energy_j: sum.energy_j,
+        km_per_kwh: sum.km_per_kwh,
+        reference_energy_j: reference.energy_j,
+        reference_km_per_kwh: reference.km_per_kwh,
+        improvement_pct: 100.0 * (sum.km_per_kwh / reference.km_per_kwh - 1.0),
+        energy_saving_pct: 100.0 * (1.0 - sum.energy_j / reference.energy_j),
+        feasible: sum.feasible,
+        violations: sum.violations.clone(),
+        max_battery_current_a: sum.max_battery_current_a,
+        current_limit_a: sum.current_limit_a,
+        current_margin_a: sum.current_limit_a - sum.max_battery_current_a,
+        distance_m: sum.distance_m,
+        time_s: sum.time_s,
+        time_limit_s: sum.time_limit_s,
+        time_margin_s: sum.time_limit_s.map(|t| t - sum.time_s),
+        evaluations: result.evaluations,
+        generations: result.generations,
+        wall_s: result.wall_time.as_secs_f64(),
+        termination: serde_json::to_value(result.reason)
+            .ok()
+            .and_then(|v| v.as_str().map(str::to_string))
+            .unwrap_or_default(),
+        seed: args.seed,
+        threads,
+        strategy_file,
+        trace_file,
+        history_file,
+        checkpoint_file,
+    }
+}
+
+fn print_table(s: &OptimizeSummary, out: &mut dyn Write) -> Result<()> {
+    writeln!(
+        out,
+        "GA on {} with {} ({}-indexed pulses)",
+        s.track, s.vehicle, s.index
+    )?;
+    writeln!(out, "                      reference        best")?;
+    writeln!(
+        out,
+        "  energy [J]        {:>11.1} {:>11.1}",
+        s.reference_energy_j, s.energy_j
+    )?;
+    writeln!(
+        out,
+        "  km/kWh            {:>11.1} {:>11.1}   ({:+.1} %)",
+        s.reference_km_per_kwh, s.km_per_kwh, s.improvement_pct
+    )?;
+    writeln!(
+        out,
+        "  peak current [A]                {:>11.2}   (limit {:.1})",
+        s.max_battery_current_a, s.current_limit_a
+    )?;
+    let limit = s
+        .time_limit_s
+        .map(|t| format!("   (limit {t:.1})"))
+        .unwrap_or_default();
+    writeln!(
+        out,
+        "  lap time [s]                    {:>11.1}{limit}",
+        s.time_s
+    )?;
+    writeln!(
+        out,
+        "  feasible                        {:>11}",
+        if s.feasible { "yes" } else { "no" }
+    )?;
+    for v in &s.violations {
+        writeln!(out, "    violation: {v}")?;
+    }
+    writeln!(
+        out,
+        "  {} evaluations, {} generations, {:.2} s on {} threads ({})",
+        s.evaluations, s.generations, s.wall_s, s.threads, s.termination
+    )?;
+    writeln!(out, "  strategy: {}", s.strategy_file.display())?;
+    writeln!(out, "  trace:    {}", s.trace_file.display())?;
+    writeln!(out, "  history:  {}", s.history_file.display())?;
+    Ok(())
+}
