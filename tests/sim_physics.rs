@@ -93,6 +93,35 @@ fn halving_the_step_changes_lap_energy_by_less_than_a_tenth_of_a_percent() {
     }
 }
 
+/// The same holds for a GA-optimised plan (steps with zero ramps, merged pulses), whose
+/// throttle is far less smooth than the human-like reference.
+#[test]
+fn halving_the_step_is_also_harmless_on_an_optimised_plan() {
+    let path =
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/ga-best-sem-london-2017.toml");
+    let plan = Strategy::from_file(&path).unwrap();
+    let track = presets::track("sem-london-2017").unwrap();
+    let dt = ecotwin::sim::DEFAULT_STEP_S;
+    let at = |step_s: f64| {
+        let opts = SimOptions {
+            step_s,
+            ..SimOptions::default()
+        };
+        simulate(&car(), &track, &plan, &opts).unwrap().0
+    };
+    let (a, b) = (at(dt), at(dt / 2.0));
+    assert!(a.feasible, "{:?}", a.violations);
+    let rel = (a.energy_j - b.energy_j).abs() / b.energy_j;
+    assert!(
+        rel < 1e-3,
+        "{} J vs {} J ({:.4} %)",
+        a.energy_j,
+        b.energy_j,
+        100.0 * rel
+    );
+    assert!(a.balance_error_rel() < 1e-3);
+}
+
 fn straight_flat(length_m: f64) -> Track {
     let meta = parse_meta(
         Path::new("straight.toml"),

@@ -64,7 +64,8 @@ const MAX_DIMS: usize = 1024;
 /// `x_(n+1) = x_n ⊕ v_c(n)`, where `c(n)` is the position of the lowest zero bit of `n`;
 /// see the module documentation for the construction of the direction numbers `v_k`.
 ///
-/// ```ignore
+/// ```
+/// use ecotwin::optimize::sobol::Sobol;
 /// let mut sobol = Sobol::new(3).unwrap();
 /// assert_eq!(sobol.next_point(), vec![0.0, 0.0, 0.0]);
 /// assert_eq!(sobol.next_point(), vec![0.5, 0.5, 0.5]);

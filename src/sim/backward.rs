@@ -242,7 +242,7 @@ struct Totals {
     time_s: f64,
     max_ib: f64,
     current_limit: f64,
-    min_cell_v: f64,
+    min_cell_v: Option<f64>,
     final_soc: f64,
     dke: f64,
     dpe: f64,
@@ -380,13 +380,12 @@ fn backward_simple(
             "battery current {max_ib:.1} A above the {limit:.1} A limit"
         ));
     }
-    let min_v = ev.battery_ocv_v - ev.battery_resistance_ohm * max_ib;
     let totals = Totals {
         distance_m: s,
         time_s: trace.duration_s(),
         max_ib,
         current_limit: limit,
-        min_cell_v: min_v,
+        min_cell_v: None,
         final_soc: soc,
         dke,
         dpe,
@@ -416,6 +415,7 @@ fn backward_sem(
     let mut min_cell_v = f64::INFINITY;
     let mut violations: Vec<String> = Vec::new();
     let mut over_throttle = 0usize;
+    let mut undeliverable = 0usize;
     let mut first_over = 0.0;
     let mut ib_prev = 0.0;
     for (k, iv) in intervals(trace, road) {
@@ -443,7 +443,13 @@ fn backward_sem(
                 h = (vm / vb / car.controller.duty_max).min(1.0);
                 let eta = car.controller.efficiency(i, h);
                 p_b = p_m / eta;
-                ib = b.current_for_power_a(soc, v_rc, p_b).unwrap_or(p_b / vb);
+                ib = match b.current_for_power_a(soc, v_rc, p_b) {
+                    Some(i) => i,
+                    None => {
+                        undeliverable += 1;
+                        p_b / vb
+                    }
+                };
                 vb = b.terminal_voltage_v(soc, v_rc, ib);
             }
             if vm > vb * car.controller.duty_max * (1.0 + 1e-9) {
@@ -521,6 +527,17 @@ fn backward_sem(
             "the trace needs more than full throttle in {over_throttle} intervals (first at t = {first_over:.1} s)"
         ));
     }
+    if undeliverable > 0 {
+        violations.push(format!(
+            "the pack cannot deliver the power asked in {undeliverable} intervals"
+        ));
+    }
+    if min_cell_v < b.cutoff_cell_v {
+        violations.push(format!(
+            "battery cut-off: cell voltage {min_cell_v:.3} V below {:.2} V",
+            b.cutoff_cell_v
+        ));
+    }
     let limit = opts
         .current_limit_a
         .unwrap_or_else(|| b.max_pack_current_a());
@@ -536,11 +553,7 @@ fn backward_sem(
         time_s: trace.duration_s(),
         max_ib,
         current_limit: limit,
-        min_cell_v: if min_cell_v.is_finite() {
-            min_cell_v
-        } else {
-            0.0
-        },
+        min_cell_v: min_cell_v.is_finite().then_some(min_cell_v),
         final_soc: soc,
         dke,
         dpe,

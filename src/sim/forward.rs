@@ -399,6 +399,7 @@ pub fn simulate_plan(
     let mut trace = Trace::default();
     let mut max_ib: f64 = 0.0;
     let mut min_cell_v = f64::INFINITY;
+    let mut voltage_limited = 0usize;
     let mut distance_at_limit: Option<f64> = None;
     let mut steps = 0usize;
     let mut violations: Vec<String> = Vec::new();
@@ -527,9 +528,19 @@ pub fn simulate_plan(
             if a.k2.ds.battery_voltage_v > 0.0 {
                 min_cell_v = min_cell_v.min(a.k2.ds.battery_voltage_v / ns);
             }
-        } else if a.engage {
-            new.engaged = true;
-            new.rotor_rad_s = car.motor_rad_per_m * new.v;
+            if a.k2.ds.voltage_limited {
+                voltage_limited += 1;
+            }
+        } else {
+            if a.max_ib > 0.0 {
+                // the peak current of a spinning-up rotor sags the pack too
+                let th = car.battery.thevenin(st.soc, st.v_rc, a.max_ib);
+                min_cell_v = min_cell_v.min((th.source_v - th.resistance_ohm * a.max_ib) / ns);
+            }
+            if a.engage {
+                new.engaged = true;
+                new.rotor_rad_s = car.motor_rad_per_m * new.v;
+            }
         }
         max_ib = max_ib.max(a.max_ib);
         st = new;
@@ -570,7 +581,12 @@ pub fn simulate_plan(
             break;
         }
     }
-    let ke1 = car.kinetic_energy_j(st.v, st.rotor_rad_s);
+    let mut ke1 = car.kinetic_energy_j(st.v, st.rotor_rad_s);
+    if end_reason == EndReason::Finished && track.meta.final_stop {
+        // mandatory stop after the line: the kinetic energy left is braked away
+        st.ledger.add(Flow::Brake, ke1);
+        ke1 = 0.0;
+    }
     let mass = car.body.mass_kg();
     let dpe = mass * GRAVITY_MPS2 * (track.elevation_m(st.s) - h0);
     let l = &st.ledger;
@@ -594,6 +610,11 @@ pub fn simulate_plan(
         EndReason::MaxTime => violations.push(format!("not finished after {:.0} s", st.t)),
         _ => {}
     }
+    if voltage_limited > 0 {
+        violations.push(format!(
+            "the datasheet curve asked for more than the pack voltage in {voltage_limited} steps"
+        ));
+    }
     if max_ib > current_limit * (1.0 + 1e-9) {
         violations.push(format!(
             "battery current {:.2} A above the {:.1} A limit",
@@ -611,11 +632,7 @@ pub fn simulate_plan(
         km_per_kwh: km_per_kwh(st.s, energy),
         max_battery_current_a: max_ib,
         current_limit_a: current_limit,
-        min_cell_voltage_v: if min_cell_v.is_finite() {
-            min_cell_v
-        } else {
-            0.0
-        },
+        min_cell_voltage_v: min_cell_v.is_finite().then_some(min_cell_v),
         final_soc: st.soc,
         feasible: violations.is_empty(),
         violations,

@@ -89,7 +89,8 @@ pub struct Summary {
     pub km_per_kwh: f64,
     pub max_battery_current_a: f64,
     pub current_limit_a: f64,
-    pub min_cell_voltage_v: f64,
+    /// Lowest cell terminal voltage [V] (None for a pack without cell data).
+    pub min_cell_voltage_v: Option<f64>,
     pub final_soc: f64,
     pub feasible: bool,
     pub violations: Vec<String>,

@@ -91,6 +91,9 @@ pub struct DriveState {
     pub controller_w: f64,
     /// Battery internal loss (ohmic + RC) [W].
     pub battery_internal_w: f64,
+    /// The datasheet curve asked for more voltage or power than the pack can give (the
+    /// duty is capped at 1): a limit of that model, reported as a violation.
+    pub voltage_limited: bool,
 }
 
 /// Result of integrating one free (overrunning) rotor over an interval.
@@ -231,13 +234,18 @@ impl SemCar {
                 let p_motor = n * m.terminal_voltage_v(i, omega) * i;
                 let eta = self.controller.efficiency(i, throttle);
                 let p_batt = p_motor / eta;
-                let ib = self
-                    .battery
-                    .current_for_power_a(soc, v_rc, p_batt)
-                    .unwrap_or_else(|| p_batt / self.battery.thevenin(soc, v_rc, 0.0).source_v);
+                let ib = match self.battery.current_for_power_a(soc, v_rc, p_batt) {
+                    Some(ib) => ib,
+                    None => {
+                        st.voltage_limited = true;
+                        p_batt / self.battery.thevenin(soc, v_rc, 0.0).source_v
+                    }
+                };
                 let th = self.battery.thevenin(soc, v_rc, ib);
                 let vb = if ib > 0.0 { p_batt / ib } else { th.source_v };
-                st.duty = (m.terminal_voltage_v(i, omega) / vb).min(1.0);
+                let duty = m.terminal_voltage_v(i, omega) / vb;
+                st.voltage_limited |= duty > 1.0;
+                st.duty = duty.min(1.0);
                 (i, ib, vb, eta, th)
             }
         };
@@ -318,19 +326,23 @@ impl SemCar {
         }
         // bisection on the first time the rotor reaches the wheel side
         let (mut lo, mut hi) = (0.0, dt_s);
+        // until the rotor is within 1e-6 (relative) of the wheel speed at the catch time
+        let mut r = self.rotor_integrals(line, omega0, hi);
         for _ in 0..60 {
+            let w_hi = w0 + w_rate * hi;
+            if r.omega_end_rad_s - w_hi <= 1e-6 * w_hi.abs().max(1.0) || hi - lo < 1e-12 {
+                break;
+            }
             let mid = 0.5 * (lo + hi);
-            let r = self.rotor_integrals(line, omega0, mid);
-            if caught(r.omega_end_rad_s, mid) {
+            let m = self.rotor_integrals(line, omega0, mid);
+            if caught(m.omega_end_rad_s, mid) {
                 hi = mid;
+                r = m;
             } else {
                 lo = mid;
             }
-            if hi - lo < 1e-5 * dt_s.max(1e-3) {
-                break;
-            }
         }
-        let mut r = self.rotor_integrals(line, omega0, hi);
+        r.duration_s = hi;
         r.engaged = true;
         r
     }
