@@ -71,7 +71,11 @@ struct Stage {
 
 struct Attempt {
     new: State,
-    k2: Stage,
+    /// Motor torque [N·m], battery voltage [V] and the datasheet-curve voltage flag at the
+    /// end of an engaged step.
+    end_torque_nm: f64,
+    end_battery_v: f64,
+    end_voltage_limited: bool,
     /// Fraction of the step at which an event happens, if inside it.
     event_frac: Option<f64>,
     max_ib: f64,
@@ -219,7 +223,9 @@ impl<'a> Sim<'a> {
         }
         Attempt {
             new,
-            k2,
+            end_torque_nm: k2.ds.motor_torque_nm,
+            end_battery_v: k2.ds.battery_voltage_v,
+            end_voltage_limited: k2.ds.voltage_limited,
             event_frac,
             max_ib: k1.ds.battery_current_a.max(k2.ds.battery_current_a),
             release,
@@ -337,7 +343,9 @@ impl<'a> Sim<'a> {
         }
         Attempt {
             new,
-            k2,
+            end_torque_nm: 0.0,
+            end_battery_v: 0.0,
+            end_voltage_limited: false,
             event_frac,
             max_ib,
             release: false,
@@ -519,16 +527,16 @@ pub fn simulate_plan(
             new.v = 0.0;
         }
         if st.engaged {
-            if a.release && (forced || a.k2.ds.motor_torque_nm <= 0.0) {
+            if a.release && (forced || a.end_torque_nm <= 0.0) {
                 new.engaged = false;
                 new.rotor_rad_s = car.motor_rad_per_m * new.v;
             } else {
                 new.rotor_rad_s = car.motor_rad_per_m * new.v;
             }
-            if a.k2.ds.battery_voltage_v > 0.0 {
-                min_cell_v = min_cell_v.min(a.k2.ds.battery_voltage_v / ns);
+            if a.end_battery_v > 0.0 {
+                min_cell_v = min_cell_v.min(a.end_battery_v / ns);
             }
-            if a.k2.ds.voltage_limited {
+            if a.end_voltage_limited {
                 voltage_limited += 1;
             }
         } else {

@@ -59,6 +59,9 @@ pub struct SemCar {
     pub battery: Battery,
     /// G / r [rad/m]: motor speed per unit of vehicle speed.
     pub motor_rad_per_m: f64,
+    /// Controller efficiency at the motor's no-load current, by throttle (the map's column
+    /// used by [`SemCar::driven_line`], tabulated once).
+    idle_efficiency: crate::table::Table1,
 }
 
 /// Every powertrain signal at one instant (per motor where marked).
@@ -130,6 +133,18 @@ impl SemCar {
             }
         }
         let motor_rad_per_m = params.transmission.ratio() / params.body.wheel_radius_m;
+        let throttle_axis = params.controller.map.throttle.clone();
+        let idle: Vec<f64> = throttle_axis
+            .iter()
+            .map(|&h| controller.efficiency(params.motor.no_load_current_a, h))
+            .collect();
+        let idle_efficiency = crate::table::Table1::new(
+            context,
+            "controller.map.throttle",
+            throttle_axis,
+            "idle efficiency",
+            idle,
+        )?;
         Ok(SemCar {
             body: params.body.clone(),
             motor: params.motor.clone(),
@@ -138,6 +153,7 @@ impl SemCar {
             controller,
             battery,
             motor_rad_per_m,
+            idle_efficiency,
             params,
         })
     }
@@ -202,15 +218,14 @@ impl SemCar {
                             / (m.resistance_ohm + n * duty * duty * th.resistance_ohm / eta))
                             .max(0.0)
                     };
-                    let mut eta = 0.97;
-                    let mut i = solve(&th, eta);
-                    for _ in 0..2 {
-                        eta = self.controller.efficiency(i, throttle);
-                        if self.battery.has_voltage_map() {
-                            th = self.battery.thevenin(soc, v_rc, n * duty * i / eta);
-                        }
-                        i = solve(&th, eta);
+                    // one fixed-point refinement of η(I): η varies slowly with I, and a
+                    // second refinement changes the reference lap energy by 1.5e-5
+                    let i0 = solve(&th, 0.97);
+                    let eta = self.controller.efficiency(i0, throttle);
+                    if self.battery.has_voltage_map() {
+                        th = self.battery.thevenin(soc, v_rc, n * duty * i0 / eta);
                     }
+                    let i = solve(&th, eta);
                     let ib = n * duty * i / eta;
                     let vb = th.source_v - th.resistance_ohm * ib;
                     (i, ib, vb, eta, th)
@@ -289,7 +304,7 @@ impl SemCar {
         }
         let d = self.controller.duty(t);
         let th = self.battery.thevenin(soc, v_rc, 0.0);
-        let eta = self.controller.efficiency(self.motor.no_load_current_a, t);
+        let eta = self.idle_efficiency.eval(t);
         let series = self.motor_count() * d * d * th.resistance_ohm / eta;
         self.motor.driven_line(t, d, th.source_v, series)
     }
