@@ -119,7 +119,7 @@ fn interrupt_keeps_the_best_and_resume_continues() {
     assert!(String::from_utf8_lossy(&out.stderr).contains("interrupted"));
     assert_eq!(s["termination"], "stopped");
     let generations = s["generations"].as_u64().unwrap();
-    assert!(generations >= 1 && generations < 100000);
+    assert!((1..100000).contains(&generations));
     assert!(Path::new(s["strategy_file"].as_str().unwrap()).exists());
     // resume to a few generations more
     let target = generations + 3;
