@@ -29,8 +29,10 @@
 //! # Ok::<(), ecotwin::Error>(())
 //! ```
 
+pub mod effects;
 pub mod error;
 pub mod io;
+pub mod measure;
 pub mod optimize;
 pub mod sim;
 pub mod strategy;

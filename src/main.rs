@@ -22,6 +22,12 @@ struct Cli {
 enum Command {
     /// Optimise a throttle plan (default: the GA on the built-in car and track).
     Optimize(cli::optimize::OptimizeArgs),
+    /// Compare the model with logged trips: per trip, per segment, per regime.
+    Compare(cli::measure::MeasureArgs),
+    /// Name the physical effect most likely missing from the model.
+    Diagnose(cli::measure::MeasureArgs),
+    /// Fit effects to logged trips and write the calibrated vehicle.
+    Calibrate(cli::measure::CalibrateArgs),
     /// Simulate one run: a strategy on a track (forward) or a speed trace (backward).
     Simulate(cli::simulate::SimulateArgs),
     /// List the built-in vehicles, tracks and strategies.
@@ -53,6 +59,9 @@ fn run(cli: Cli, out: &mut dyn Write) -> anyhow::Result<()> {
     match cli.command {
         Command::Simulate(args) => cli::simulate::run(&args, out),
         Command::Optimize(args) => cli::optimize::run(&args, out),
+        Command::Compare(args) => cli::measure::run_compare(&args, out),
+        Command::Diagnose(args) => cli::measure::run_diagnose(&args, out),
+        Command::Calibrate(args) => cli::measure::run_calibrate(&args, out),
         Command::Presets => cli::presets_cmd::list(out),
         Command::Vehicle {
             action: ShowAction::Show { name },

@@ -1,5 +1,6 @@
 //! Command-line interface: parses flags, calls the library, prints. No physics here.
 
+pub mod measure;
 pub mod optimize;
 pub mod presets_cmd;
 pub mod simulate;

@@ -64,6 +64,9 @@ pub struct SimpleEv {
     /// SoC at the start [-] (default 0.9).
     #[serde(default = "default_initial_soc")]
     pub initial_soc: f64,
+    /// Extra physical effects (docs/measurement.md), e.g. from `ecotwin calibrate`.
+    #[serde(default, skip_serializing_if = "Vec::is_empty", rename = "effect")]
+    pub effects: Vec<crate::effects::EffectSpec>,
 }
 
 /// Battery-side powers of the simple EV at one instant [W].
@@ -158,6 +161,9 @@ impl SimpleEv {
         check_positive(c, "battery_capacity_ah", self.battery_capacity_ah)?;
         check_range(c, "air_density_kg_m3", self.air_density_kg_m3, 0.5, 1.6)?;
         check_range(c, "initial_soc", self.initial_soc, 0.0, 1.0)?;
+        for e in &self.effects {
+            e.resolve(c)?;
+        }
         if let Some(k) = &self.kind {
             if k != "simple_ev" {
                 return Err(crate::error::Error::Parse {

@@ -1,0 +1,304 @@
+//! Diagnosis: which effect of the [`REGISTRY`] best explains what the nominal model misses.
+//!
+//! The residual is judged on energy over windows (default 60 s) rather than on noisy
+//! per-sample power: for window w of any trip, r_w(θ) = E_measured,w − E_model,w(θ). Each
+//! candidate effect is fitted alone by bounded least squares ([`crate::measure::fit`]); its
+//! explained fraction is 1 − SSE(θ̂)/SSE₀, and it is **significant** when the Bayesian
+//! information criterion improves strongly, ΔBIC = n·ln(SSE₀/SSE(θ̂)) − k·ln n > 10 (Kass &
+//! Raftery 1995: "very strong" evidence), and it explains at least a quarter of the residual.
+//! Candidates are ranked by ΔBIC, so that an effect with more parameters must earn them (a
+//! three-parameter road-load model can mimic a constant load almost as well as the load itself).
+//! When nothing is significant the diagnosis says so: the model is then as good as the data
+//! can tell. Effects in the voltage channel (battery resistance) are judged the same way on
+//! the per-interval terminal voltage against the logged current.
+
+use std::collections::BTreeMap;
+
+use serde::Serialize;
+
+use crate::effects::{Channel, Effect, REGISTRY};
+use crate::measure::fit::{least_squares, FitResult};
+use crate::measure::trip::{nominal, Trip};
+use crate::vehicle::SimpleEv;
+
+/// Settings of a diagnosis.
+#[derive(Debug, Clone, PartialEq)]
+pub struct DiagnoseSettings {
+    /// Energy window [s] (default 60).
+    pub window_s: f64,
+    /// ΔBIC above which an effect is significant (default 10).
+    pub min_delta_bic: f64,
+    /// Smallest explained fraction of a significant effect (default 0.25).
+    pub min_explained: f64,
+}
+
+impl Default for DiagnoseSettings {
+    fn default() -> Self {
+        DiagnoseSettings {
+            window_s: 60.0,
+            min_delta_bic: 10.0,
+            min_explained: 0.25,
+        }
+    }
+}
+
+/// One candidate's verdict.
+#[derive(Debug, Clone, Serialize)]
+pub struct Candidate {
+    pub name: String,
+    pub channel: Channel,
+    pub explained_fraction: f64,
+    pub significant: bool,
+    pub delta_bic: f64,
+    pub parameters: BTreeMap<String, f64>,
+    pub uncertainty: BTreeMap<String, f64>,
+    pub explanation: String,
+    /// Mean |trip energy error| with the effect fitted [%].
+    pub mean_abs_trip_error_pct: f64,
+    /// Parameters not determined by the data (on a bound, or correlated beyond 0.95).
+    pub warnings: Vec<String>,
+    #[serde(skip)]
+    pub values: Vec<f64>,
+}
+
+/// The diagnosis.
+#[derive(Debug, Clone, Serialize)]
+pub struct Diagnosis {
+    /// Candidates, best first.
+    pub effects: Vec<Candidate>,
+    /// Name of the top significant effect, or None when nothing is significant.
+    pub top: Option<String>,
+    /// A sentence for the user.
+    pub verdict: String,
+    pub windows: usize,
+    /// Mean |trip energy error| of the nominal model [%].
+    pub baseline_mean_abs_trip_error_pct: f64,
+}
+
+/// Window index ranges of each trip.
+pub fn windows(trip: &Trip, window_s: f64) -> Vec<std::ops::Range<usize>> {
+    let mut out = Vec::new();
+    let (mut start, mut t) = (0usize, 0.0);
+    for (k, iv) in trip.intervals.iter().enumerate() {
+        t += iv.dt_s;
+        if t >= window_s || k + 1 == trip.intervals.len() {
+            out.push(start..k + 1);
+            start = k + 1;
+            t = 0.0;
+        }
+    }
+    out
+}
+
+/// The energy residuals of every window of every trip for one effect with parameters `p`.
+pub fn energy_residuals(
+    ev: &SimpleEv,
+    trips: &[Trip],
+    wins: &[Vec<std::ops::Range<usize>>],
+    effect: Option<&dyn Effect>,
+    p: &[f64],
+) -> Vec<f64> {
+    let set: Vec<(&dyn Effect, Vec<f64>)> =
+        effect.map(|e| vec![(e, p.to_vec())]).unwrap_or_default();
+    let mut r = Vec::new();
+    for (trip, ws) in trips.iter().zip(wins) {
+        let Some(meas) = &trip.measured_j else {
+            continue;
+        };
+        let model = trip.model_j(ev, &set);
+        for w in ws {
+            let m: f64 = meas[w.clone()].iter().sum();
+            let s: f64 = model[w.clone()].iter().sum();
+            r.push(m - s);
+        }
+    }
+    r
+}
+
+fn voltage_residuals(
+    ev: &SimpleEv,
+    trips: &[Trip],
+    effect: Option<&dyn Effect>,
+    p: &[f64],
+) -> Vec<f64> {
+    let set: Vec<(&dyn Effect, Vec<f64>)> =
+        effect.map(|e| vec![(e, p.to_vec())]).unwrap_or_default();
+    let mut r = Vec::new();
+    for trip in trips {
+        let (Some(v), Some(model)) = (&trip.voltage_v, trip.model_voltage_v(ev, &set)) else {
+            continue;
+        };
+        r.extend(v.iter().zip(&model).map(|(a, b)| a - b));
+    }
+    r
+}
+
+fn mean_abs_trip_error(
+    ev: &SimpleEv,
+    trips: &[Trip],
+    effect: Option<&dyn Effect>,
+    p: &[f64],
+) -> f64 {
+    let set: Vec<(&dyn Effect, Vec<f64>)> =
+        effect.map(|e| vec![(e, p.to_vec())]).unwrap_or_default();
+    let c = crate::measure::compare::compare(ev, trips, &set, 1e9);
+    c.overall.mean_abs_trip_error_pct
+}
+
+/// Fits one effect alone, with several starts for angles.
+pub fn fit_effect(effect: &dyn Effect, residuals: &dyn Fn(&[f64]) -> Vec<f64>) -> FitResult {
+    let spec = effect.params();
+    let lower: Vec<f64> = spec.iter().map(|p| p.lower).collect();
+    let upper: Vec<f64> = spec.iter().map(|p| p.upper).collect();
+    let base: Vec<f64> = spec.iter().map(|p| p.initial).collect();
+    let angles: Vec<usize> = spec
+        .iter()
+        .enumerate()
+        .filter(|(_, p)| p.angle_deg)
+        .map(|(i, _)| i)
+        .collect();
+    let starts: Vec<Vec<f64>> = if angles.is_empty() {
+        vec![base]
+    } else {
+        (0..8)
+            .map(|k| {
+                let mut x = base.clone();
+                for &i in &angles {
+                    x[i] = 45.0 * k as f64;
+                }
+                x
+            })
+            .collect()
+    };
+    starts
+        .iter()
+        .map(|x0| least_squares(residuals, x0, &lower, &upper))
+        .min_by(|a, b| a.sse.total_cmp(&b.sse))
+        .unwrap_or_else(|| {
+            least_squares(
+                residuals,
+                &spec.iter().map(|p| p.initial).collect::<Vec<_>>(),
+                &lower,
+                &upper,
+            )
+        })
+}
+
+/// Warnings about parameters the data do not determine.
+pub fn identifiability_warnings(effect: &dyn Effect, fit: &FitResult) -> Vec<String> {
+    let spec = effect.params();
+    let mut w = Vec::new();
+    for (j, p) in spec.iter().enumerate() {
+        if fit.at_bound[j] {
+            w.push(format!(
+                "`{}` sits on its bound: the data push it beyond the allowed range",
+                p.name
+            ));
+        }
+        if !fit.sd[j].is_finite() {
+            w.push(format!("`{}` is not identifiable from these data", p.name));
+        }
+        for i in 0..j {
+            let c = fit.correlation[i][j];
+            if c.is_finite() && c.abs() > 0.95 {
+                w.push(format!(
+                    "`{}` and `{}` are correlated ({c:.3}): the data fix a combination, not each one",
+                    spec[i].name, p.name
+                ));
+            }
+        }
+    }
+    if fit.condition > 1e8 {
+        w.push(format!(
+            "ill-conditioned fit (condition number {:.1e})",
+            fit.condition
+        ));
+    }
+    w
+}
+
+/// Ranks every registered effect on the trips.
+pub fn diagnose(ev: &SimpleEv, trips: &[Trip], settings: &DiagnoseSettings) -> Diagnosis {
+    let wins: Vec<_> = trips
+        .iter()
+        .map(|t| windows(t, settings.window_s))
+        .collect();
+    let nom = nominal(ev);
+    let e0 = energy_residuals(ev, trips, &wins, None, &[]);
+    let v0 = voltage_residuals(ev, trips, None, &[]);
+    let sse = |r: &[f64]| r.iter().map(|x| x * x).sum::<f64>();
+    let (sse_e0, sse_v0) = (sse(&e0), sse(&v0));
+    let baseline = mean_abs_trip_error(ev, trips, None, &[]);
+    let mut out = Vec::new();
+    for &effect in REGISTRY {
+        let (n, sse0) = match effect.channel() {
+            Channel::Energy => (e0.len(), sse_e0),
+            Channel::Voltage => (v0.len(), sse_v0),
+        };
+        let k = effect.params().len();
+        if n <= k + 1 || sse0 <= 0.0 {
+            continue;
+        }
+        let fit = match effect.channel() {
+            Channel::Energy => fit_effect(effect, &|p: &[f64]| {
+                energy_residuals(ev, trips, &wins, Some(effect), p)
+            }),
+            Channel::Voltage => fit_effect(effect, &|p: &[f64]| {
+                voltage_residuals(ev, trips, Some(effect), p)
+            }),
+        };
+        let explained = (1.0 - fit.sse / sse0).max(0.0);
+        let delta_bic = n as f64 * (sse0 / fit.sse.max(1e-300)).ln() - k as f64 * (n as f64).ln();
+        let significant = delta_bic > settings.min_delta_bic && explained >= settings.min_explained;
+        let spec = effect.params();
+        let after = match effect.channel() {
+            Channel::Energy => mean_abs_trip_error(ev, trips, Some(effect), &fit.params),
+            Channel::Voltage => baseline,
+        };
+        out.push(Candidate {
+            name: effect.name().into(),
+            channel: effect.channel(),
+            explained_fraction: explained,
+            significant,
+            delta_bic,
+            parameters: spec
+                .iter()
+                .zip(&fit.params)
+                .map(|(p, v)| (p.name.to_string(), *v))
+                .collect(),
+            uncertainty: spec
+                .iter()
+                .zip(&fit.sd)
+                .map(|(p, v)| (p.name.to_string(), *v))
+                .collect(),
+            explanation: effect.explain(&fit.params, &fit.sd, &nom),
+            mean_abs_trip_error_pct: after,
+            warnings: identifiability_warnings(effect, &fit),
+            values: fit.params.clone(),
+        });
+    }
+    // rank by the information criterion, which weighs the fit against the parameters spent
+    out.sort_by(|a, b| {
+        b.significant
+            .cmp(&a.significant)
+            .then(b.delta_bic.total_cmp(&a.delta_bic))
+            .then(b.explained_fraction.total_cmp(&a.explained_fraction))
+    });
+    let top = out.iter().find(|c| c.significant).map(|c| c.name.clone());
+    let verdict = match out.iter().find(|c| c.significant) {
+        Some(c) => format!(
+            "most likely missing: {} ({:.0} % of the residual explained). {}",
+            c.name,
+            100.0 * c.explained_fraction,
+            c.explanation
+        ),
+        None => "nothing significant: no candidate effect explains the residual better than the noise; the nominal model is as good as these data can tell".into(),
+    };
+    Diagnosis {
+        effects: out,
+        top,
+        verdict,
+        windows: e0.len(),
+        baseline_mean_abs_trip_error_pct: baseline,
+    }
+}

@@ -1,0 +1,215 @@
+//! Bounded nonlinear least squares (Levenberg–Marquardt, Marquardt 1963, with the parameters
+//! projected onto their bounds), and the parameter uncertainty from the Jacobian:
+//! Cov = s²·(JᵀJ)⁻¹ with s² = SSE/(n − k) (linearised; valid near the optimum).
+
+use nalgebra::{DMatrix, DVector};
+
+/// Result of a fit.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FitResult {
+    pub params: Vec<f64>,
+    /// Sum of squared residuals at the optimum.
+    pub sse: f64,
+    /// Standard deviations of the parameters (∞ when not identifiable).
+    pub sd: Vec<f64>,
+    /// Correlation matrix of the parameters.
+    pub correlation: Vec<Vec<f64>>,
+    /// Condition number of JᵀJ (scaled), large when parameters are not identifiable.
+    pub condition: f64,
+    pub iterations: usize,
+    /// Parameters sitting on a bound.
+    pub at_bound: Vec<bool>,
+}
+
+/// Minimises Σ rᵢ(θ)² over lower ≤ θ ≤ upper from `x0`.
+pub fn least_squares<F>(residuals: F, x0: &[f64], lower: &[f64], upper: &[f64]) -> FitResult
+where
+    F: Fn(&[f64]) -> Vec<f64>,
+{
+    let k = x0.len();
+    let clamp = |x: &mut [f64]| {
+        for j in 0..k {
+            x[j] = x[j].clamp(lower[j], upper[j]);
+        }
+    };
+    let mut x = x0.to_vec();
+    clamp(&mut x);
+    let mut r = residuals(&x);
+    let n = r.len();
+    let sse_of = |r: &[f64]| r.iter().map(|v| v * v).sum::<f64>();
+    let mut sse = sse_of(&r);
+    let steps: Vec<f64> = (0..k)
+        .map(|j| {
+            let span = upper[j] - lower[j];
+            (1e-6 * span).max(1e-8 * x[j].abs()).max(1e-12)
+        })
+        .collect();
+    let jacobian = |x: &[f64], r: &[f64]| -> DMatrix<f64> {
+        let mut jm = DMatrix::zeros(n, k);
+        for j in 0..k {
+            let mut xp = x.to_vec();
+            let h = if xp[j] + steps[j] <= upper[j] {
+                steps[j]
+            } else {
+                -steps[j]
+            };
+            xp[j] += h;
+            let rp = residuals(&xp);
+            for i in 0..n {
+                jm[(i, j)] = (rp[i] - r[i]) / h;
+            }
+        }
+        jm
+    };
+    let mut lambda = 1e-3;
+    let mut iterations = 0;
+    let mut jm = jacobian(&x, &r);
+    for it in 0..100 {
+        iterations = it + 1;
+        let jtj = jm.transpose() * &jm;
+        let g = jm.transpose() * DVector::from_column_slice(&r);
+        let mut improved = false;
+        for _ in 0..12 {
+            let mut a = jtj.clone();
+            for j in 0..k {
+                a[(j, j)] += lambda * jtj[(j, j)].max(1e-12);
+            }
+            let Some(delta) = a.lu().solve(&(-&g)) else {
+                lambda *= 10.0;
+                continue;
+            };
+            let mut xn: Vec<f64> = (0..k).map(|j| x[j] + delta[j]).collect();
+            clamp(&mut xn);
+            let rn = residuals(&xn);
+            let sn = sse_of(&rn);
+            if sn < sse {
+                let rel = (sse - sn) / sse.max(1e-300);
+                x = xn;
+                r = rn;
+                sse = sn;
+                lambda = (lambda / 3.0).max(1e-12);
+                improved = true;
+                if rel < 1e-12 {
+                    lambda = f64::INFINITY; // converged
+                }
+                break;
+            }
+            lambda *= 4.0;
+        }
+        if !improved || !lambda.is_finite() {
+            break;
+        }
+        jm = jacobian(&x, &r);
+    }
+    let jm = jacobian(&x, &r);
+    let at_bound: Vec<bool> = (0..k)
+        .map(|j| {
+            (x[j] - lower[j]).abs() <= 1e-9 * (upper[j] - lower[j])
+                || (upper[j] - x[j]).abs() <= 1e-9 * (upper[j] - lower[j])
+        })
+        .collect();
+    let (sd, correlation, condition) = uncertainty(&jm, sse, n);
+    FitResult {
+        params: x,
+        sse,
+        sd,
+        correlation,
+        condition,
+        iterations,
+        at_bound,
+    }
+}
+
+/// Standard deviations, correlation matrix and condition number from the Jacobian.
+fn uncertainty(jm: &DMatrix<f64>, sse: f64, n: usize) -> (Vec<f64>, Vec<Vec<f64>>, f64) {
+    let k = jm.ncols();
+    let jtj = jm.transpose() * jm;
+    // scale to unit diagonal for a meaningful condition number
+    let d: Vec<f64> = (0..k).map(|j| jtj[(j, j)].max(1e-300).sqrt()).collect();
+    let scaled = DMatrix::from_fn(k, k, |i, j| jtj[(i, j)] / (d[i] * d[j]));
+    let sv = scaled.clone().svd(false, false).singular_values;
+    let (smax, smin) = sv
+        .iter()
+        .fold((0.0f64, f64::INFINITY), |(a, b), &s| (a.max(s), b.min(s)));
+    let condition = if smin > 0.0 {
+        smax / smin
+    } else {
+        f64::INFINITY
+    };
+    let dof = n.saturating_sub(k).max(1) as f64;
+    let s2 = sse / dof;
+    match scaled.try_inverse().filter(|_| condition < 1e14) {
+        Some(inv) => {
+            let cov = DMatrix::from_fn(k, k, |i, j| s2 * inv[(i, j)] / (d[i] * d[j]));
+            let sd: Vec<f64> = (0..k).map(|j| cov[(j, j)].max(0.0).sqrt()).collect();
+            let corr = (0..k)
+                .map(|i| {
+                    (0..k)
+                        .map(|j| cov[(i, j)] / (sd[i] * sd[j]).max(1e-300))
+                        .collect()
+                })
+                .collect();
+            (sd, corr, condition)
+        }
+        None => (
+            vec![f64::INFINITY; k],
+            (0..k)
+                .map(|i| {
+                    (0..k)
+                        .map(|j| if i == j { 1.0 } else { f64::NAN })
+                        .collect()
+                })
+                .collect(),
+            condition,
+        ),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn fits_an_exponential_and_its_uncertainty() {
+        // y = 2·exp(−0.3 t) + noise-free
+        let t: Vec<f64> = (0..30).map(|i| i as f64 * 0.5).collect();
+        let y: Vec<f64> = t.iter().map(|t| 2.0 * (-0.3 * t).exp()).collect();
+        let f = |p: &[f64]| {
+            t.iter()
+                .zip(&y)
+                .map(|(t, y)| p[0] * (-p[1] * t).exp() - y)
+                .collect()
+        };
+        let r = least_squares(f, &[1.0, 1.0], &[0.0, 0.0], &[10.0, 5.0]);
+        assert!(
+            (r.params[0] - 2.0).abs() < 1e-6 && (r.params[1] - 0.3).abs() < 1e-6,
+            "{:?}",
+            r.params
+        );
+        assert!(r.sse < 1e-12);
+    }
+
+    #[test]
+    fn respects_bounds_and_flags_them() {
+        let f = |p: &[f64]| vec![p[0] - 5.0];
+        let r = least_squares(f, &[0.0], &[0.0], &[2.0]);
+        assert_eq!(r.params, vec![2.0]);
+        assert!(r.at_bound[0]);
+    }
+
+    #[test]
+    fn collinear_parameters_are_not_identifiable() {
+        // y = (a + b)·x: only a + b is determined
+        let x: Vec<f64> = (0..20).map(|i| i as f64).collect();
+        let f = |p: &[f64]| {
+            x.iter()
+                .map(|x| (p[0] + p[1]) * x - 3.0 * x + 0.01 * (x * 7.0).sin())
+                .collect()
+        };
+        let r = least_squares(f, &[1.0, 1.0], &[-10.0, -10.0], &[10.0, 10.0]);
+        assert!(
+            r.condition > 1e6 || r.sd.iter().any(|s| !s.is_finite()),
+            "{r:?}"
+        );
+    }
+}
