@@ -99,8 +99,8 @@ pub fn calibrate(
         }
         if has_voltage {
             for trip in train {
-                if let (Some(v), Some(m)) = (&trip.voltage_v, trip.model_voltage_v(ev, &set)) {
-                    r.extend(v.iter().zip(&m).map(|(a, b)| a - b));
+                if let Some(steps) = trip.voltage_residual_steps(ev, &set) {
+                    r.extend(steps);
                 }
             }
         }

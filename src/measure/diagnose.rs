@@ -10,7 +10,9 @@
 //! three-parameter road-load model can mimic a constant load almost as well as the load itself).
 //! When nothing is significant the diagnosis says so: the model is then as good as the data
 //! can tell. Effects in the voltage channel (battery resistance) are judged the same way on
-//! the per-interval terminal voltage against the logged current.
+//! the steps of the terminal-voltage residual against the steps of the logged current
+//! ([`Trip::voltage_residual_steps`]), which the slow drift of the open-circuit voltage with
+//! SoC does not disturb.
 
 use std::collections::BTreeMap;
 
@@ -125,10 +127,9 @@ fn voltage_residuals(
         effect.map(|e| vec![(e, p.to_vec())]).unwrap_or_default();
     let mut r = Vec::new();
     for trip in trips {
-        let (Some(v), Some(model)) = (&trip.voltage_v, trip.model_voltage_v(ev, &set)) else {
-            continue;
-        };
-        r.extend(v.iter().zip(&model).map(|(a, b)| a - b));
+        if let Some(steps) = trip.voltage_residual_steps(ev, &set) {
+            r.extend(steps);
+        }
     }
     r
 }
@@ -278,9 +279,15 @@ pub fn diagnose(ev: &SimpleEv, trips: &[Trip], settings: &DiagnoseSettings) -> D
         });
     }
     // rank by the information criterion, which weighs the fit against the parameters spent
+    // ΔBIC is only comparable within a channel (the voltage channel has one residual per
+    // sample, the energy channel one per window): energy effects first, as they are what
+    // the energy prediction lacks; a voltage effect is the top one only when no energy
+    // effect is significant
+    let channel_rank = |c: &Candidate| u8::from(c.channel != Channel::Energy);
     out.sort_by(|a, b| {
         b.significant
             .cmp(&a.significant)
+            .then(channel_rank(a).cmp(&channel_rank(b)))
             .then(b.delta_bic.total_cmp(&a.delta_bic))
             .then(b.explained_fraction.total_cmp(&a.explained_fraction))
     });

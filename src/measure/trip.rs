@@ -191,6 +191,19 @@ impl Trip {
     }
 }
 
+impl Trip {
+    /// First differences of the terminal-voltage residual, (V_meas − V_model)_k+1 − (…)_k.
+    /// Differencing removes the slow drift of the open-circuit voltage with SoC (which the
+    /// constant-OCV model lacks), leaving −ΔR·ΔI: the resistance shows in how the voltage
+    /// follows changes of current.
+    pub fn voltage_residual_steps(&self, ev: &SimpleEv, effects: &EffectSet) -> Option<Vec<f64>> {
+        let v = self.voltage_v.as_ref()?;
+        let m = self.model_voltage_v(ev, effects)?;
+        let r: Vec<f64> = v.iter().zip(&m).map(|(a, b)| a - b).collect();
+        Some(r.windows(2).map(|w| w[1] - w[0]).collect())
+    }
+}
+
 /// Gaussian smoothing of the curvature over distance (σ in metres).
 fn smooth_curvature(iv: &mut [Interval], sigma_m: f64) {
     let n = iv.len();

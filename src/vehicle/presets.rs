@@ -13,6 +13,7 @@ pub const VEHICLES: &[(&str, &str)] = &[
     ("sem-uc", include_str!("presets/sem-uc.toml")),
     ("minibus-ev", include_str!("presets/minibus-ev.toml")),
     ("compact-bev", include_str!("presets/compact-bev.toml")),
+    ("bmw-i3", include_str!("presets/bmw-i3.toml")),
 ];
 
 /// Embedded tracks: (name, TOML text, CSV text).
