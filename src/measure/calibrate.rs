@@ -159,10 +159,10 @@ pub fn calibrate(
         if !fit.sd[j].is_finite() {
             warnings.push(format!("`{name}` is not identifiable from these data"));
         }
-        for i in 0..j {
+        for (i, other) in names.iter().enumerate().take(j) {
             let c = fit.correlation[i][j];
             if c.is_finite() && c.abs() > 0.95 {
-                warnings.push(format!("`{}` and `{name}` are correlated ({c:.3}): the data fix a combination, not each one", names[i]));
+                warnings.push(format!("`{other}` and `{name}` are correlated ({c:.3}): the data fix a combination, not each one"));
             }
         }
     }

@@ -199,12 +199,12 @@ pub fn identifiability_warnings(effect: &dyn Effect, fit: &FitResult) -> Vec<Str
         if !fit.sd[j].is_finite() {
             w.push(format!("`{}` is not identifiable from these data", p.name));
         }
-        for i in 0..j {
+        for (i, other) in spec.iter().enumerate().take(j) {
             let c = fit.correlation[i][j];
             if c.is_finite() && c.abs() > 0.95 {
                 w.push(format!(
                     "`{}` and `{}` are correlated ({c:.3}): the data fix a combination, not each one",
-                    spec[i].name, p.name
+                    other.name, p.name
                 ));
             }
         }
