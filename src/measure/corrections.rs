@@ -12,14 +12,19 @@
 //! 4. **elevation jumps**: isolated outliers, further than `max(min_jump_m, n_sigma·1.4826·MAD)`
 //!    from the running median (a Hampel filter), are replaced by interpolation;
 //! 5. **speed smoothing**: Gaussian in time, σ = 1 s;
-//! 6. **elevation smoothing**: Gaussian **over distance**, σ = 100 m, so that the grade does
+//! 6. **elevation smoothing**: Gaussian **over distance**, σ = 30 m, so that the grade does
 //!    not depend on how long the vehicle stood still or how fast it drove;
 //! 7. **battery lag**: the battery channels are shifted in time by a lag, typically the one
 //!    [`estimate_lag`] finds between measured and modelled power.
 //!
 //! The defaults follow the published minibus pipeline (Gaussian smoothing of elevation and
 //! speed, heading repair, hold detection), except that elevation is smoothed over distance
-//! (σ = 100 m, about 10 samples at the minibus's ~10 m/s) instead of over 10 samples of time.
+//! instead of over 10 samples of time, and with σ = 30 m rather than the ~100 m that 10 samples
+//! make at 10 m/s. The smoothing must remove the 1 m quantisation steps of a GPS elevation,
+//! which on a 3 % grade come every ~33 m, but keep the hills: a Gaussian of σ flattens features
+//! shorter than about 3σ, and σ = 100 m flattened real urban hills of a few hundred metres so
+//! much that the hill-climb energy per minute of driving was wrong by enough to look like a
+//! payload error (docs/measurement.md, "Choosing the corrections").
 //! The hill climb for an energy model is taken from the corrected elevation as
 //! m·g·Δh/Δt per interval ([`climb_power_w`]), not from an arctan grade.
 
@@ -153,7 +158,7 @@ impl Default for SpeedSmoothing {
 pub struct ElevationSmoothing {
     /// Run the step (default true).
     pub enabled: bool,
-    /// Kernel standard deviation [m] of distance (default 100 m).
+    /// Kernel standard deviation [m] of distance (default 30 m).
     pub sigma_m: f64,
 }
 
@@ -161,7 +166,7 @@ impl Default for ElevationSmoothing {
     fn default() -> Self {
         ElevationSmoothing {
             enabled: true,
-            sigma_m: 100.0,
+            sigma_m: 30.0,
         }
     }
 }
