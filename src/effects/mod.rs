@@ -228,6 +228,15 @@ impl EffectSpec {
     }
 }
 
+/// Wraps angle parameters (degrees) of fitted values into [0, 360).
+pub fn normalize_angles(effect: &dyn Effect, values: &mut [f64]) {
+    for (p, v) in effect.params().iter().zip(values.iter_mut()) {
+        if p.angle_deg {
+            *v = v.rem_euclid(360.0);
+        }
+    }
+}
+
 /// Compass name of a direction in degrees ("north", "south-west", …).
 pub fn compass_name(deg: f64) -> &'static str {
     const NAMES: [&str; 8] = [

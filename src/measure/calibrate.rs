@@ -132,7 +132,13 @@ pub fn calibrate(
         .map(|s| least_squares(residuals, s, &lower, &upper))
         .min_by(|a, b| a.sse.total_cmp(&b.sse))
         .ok_or_else(|| Error::Optimizer("calibrate: no fit".into()))?;
-    let set = split(&fit.params);
+    let mut params = fit.params.clone();
+    let mut at0 = 0;
+    for (e, s) in effects.iter().zip(&specs) {
+        crate::effects::normalize_angles(*e, &mut params[at0..at0 + s.len()]);
+        at0 += s.len();
+    }
+    let set = split(&params);
     let mut fitted = Vec::new();
     let mut warnings = Vec::new();
     let mut at = 0;
@@ -141,7 +147,7 @@ pub fn calibrate(
             fitted.push(Fitted {
                 effect: e.name().into(),
                 parameter: p.name.into(),
-                value: fit.params[at],
+                value: params[at],
                 uncertainty: fit.sd[at],
             });
             at += 1;

@@ -240,7 +240,7 @@ pub fn diagnose(ev: &SimpleEv, trips: &[Trip], settings: &DiagnoseSettings) -> D
         if n <= k + 1 || sse0 <= 0.0 {
             continue;
         }
-        let fit = match effect.channel() {
+        let mut fit = match effect.channel() {
             Channel::Energy => fit_effect(effect, &|p: &[f64]| {
                 energy_residuals(ev, trips, &wins, Some(effect), p)
             }),
@@ -248,6 +248,7 @@ pub fn diagnose(ev: &SimpleEv, trips: &[Trip], settings: &DiagnoseSettings) -> D
                 voltage_residuals(ev, trips, Some(effect), p)
             }),
         };
+        crate::effects::normalize_angles(effect, &mut fit.params);
         let explained = (1.0 - fit.sse / sse0).max(0.0);
         let delta_bic = n as f64 * (sse0 / fit.sse.max(1e-300)).ln() - k as f64 * (n as f64).ln();
         let significant = delta_bic > settings.min_delta_bic && explained >= settings.min_explained;
