@@ -34,6 +34,7 @@ pub mod error;
 pub mod io;
 pub mod measure;
 pub mod optimize;
+pub mod plot;
 pub mod sim;
 pub mod strategy;
 pub mod table;
