@@ -11,7 +11,7 @@ use ecotwin::measure::compare::compare;
 use ecotwin::measure::corrections::{self, Corrections};
 use ecotwin::measure::diagnose::{diagnose, DiagnoseSettings};
 use ecotwin::measure::telemetry::{Mapping, Telemetry};
-use ecotwin::measure::trip::Trip;
+use ecotwin::measure::trip::{EffectSet, Trip};
 use ecotwin::vehicle::{SimpleEv, Vehicle};
 use serde::Serialize;
 
@@ -39,6 +39,9 @@ pub struct MeasureArgs {
     /// Print one JSON object.
     #[arg(long)]
     pub json: bool,
+    /// Write figures (SVG and PNG) into this directory.
+    #[arg(long)]
+    pub plot: Option<PathBuf>,
 }
 
 #[derive(Debug, Args)]
@@ -115,10 +118,97 @@ struct CompareOut<'a> {
     data_issues: &'a [String],
 }
 
+/// Writes a figure as SVG and PNG, returning the PNG path.
+fn save(figure: &ecotwin::plot::Figure, dir: &Path, stem: &str) -> Result<PathBuf> {
+    figure.write_svg(&dir.join(format!("{stem}.svg")))?;
+    let png = dir.join(format!("{stem}.png"));
+    figure.to_png(&png)?;
+    Ok(png)
+}
+
+/// Measured against model over time and distance for each trip, and the residual by regime.
+fn compare_plots(
+    l: &Loaded,
+    effects: &EffectSet,
+    c: &ecotwin::measure::compare::Comparison,
+    dir: &Path,
+) -> Result<Vec<PathBuf>> {
+    let mut files = Vec::new();
+    for trip in &l.trips {
+        let Some(meas) = &trip.measured_j else {
+            continue;
+        };
+        let model = trip.model_j(&l.ev, effects);
+        let t: Vec<f64> = trip
+            .t_start_s
+            .iter()
+            .zip(&trip.intervals)
+            .map(|(t, iv)| t + 0.5 * iv.dt_s)
+            .collect();
+        let d: Vec<f64> = trip
+            .s_start_m
+            .iter()
+            .zip(&trip.intervals)
+            .map(|(s, iv)| s + 0.5 * iv.ds_m)
+            .collect();
+        let v: Vec<f64> = trip.intervals.iter().map(|iv| iv.speed_mps).collect();
+        // power averaged over about 10 intervals so the two curves can be told apart
+        let avg = |e: &[f64]| -> Vec<f64> {
+            (0..e.len())
+                .map(|k| {
+                    let (lo, hi) = (k.saturating_sub(5), (k + 5).min(e.len()));
+                    let dt: f64 = trip.intervals[lo..hi].iter().map(|iv| iv.dt_s).sum();
+                    e[lo..hi].iter().sum::<f64>() / dt.max(1e-9)
+                })
+                .collect()
+        };
+        let cum = |e: &[f64]| -> Vec<f64> {
+            e.iter()
+                .scan(0.0, |acc, x| {
+                    *acc += x;
+                    Some(*acc)
+                })
+                .collect()
+        };
+        let fig = ecotwin::plot::measured_vs_model(
+            &t,
+            &d,
+            &v,
+            &avg(meas),
+            &avg(&model),
+            &cum(meas),
+            &cum(&model),
+            &format!("{}: measured and model", trip.name),
+        )?;
+        files.push(save(
+            &fig,
+            dir,
+            &format!("{}-measured-vs-model", trip.name),
+        )?);
+    }
+    let regimes: Vec<(String, f64)> = c
+        .regimes
+        .iter()
+        .map(|r| (r.regime.clone(), r.residual_j))
+        .collect();
+    if !regimes.is_empty() {
+        let fig = ecotwin::plot::residual_by_regime(
+            &regimes,
+            "where the model fails: residual by driving regime",
+        )?;
+        files.push(save(&fig, dir, "residual-by-regime")?);
+    }
+    Ok(files)
+}
+
 pub fn run_compare(a: &MeasureArgs, out: &mut dyn Write) -> Result<()> {
     let l = load(a)?;
     let effects = vehicle_effects(&l.ev)?;
     let c = compare(&l.ev, &l.trips, &effects, 1000.0);
+    let figures = match &a.plot {
+        Some(dir) => compare_plots(&l, &effects, &c, dir)?,
+        None => Vec::new(),
+    };
     if a.json {
         let o = CompareOut {
             comparison: &c,
@@ -161,6 +251,9 @@ pub fn run_compare(a: &MeasureArgs, out: &mut dyn Write) -> Result<()> {
             r.residual_j,
             r.residual_share_pct
         )?;
+    }
+    for f in &figures {
+        writeln!(out, "figure: {}", f.display())?;
     }
     print_notes(&l, out)
 }
@@ -299,6 +392,43 @@ pub fn run_calibrate(a: &CalibrateArgs, out: &mut dyn Write) -> Result<()> {
     );
     let text = toml::to_string(&calibrated)?;
     super::write_file(&a.out, &text)?;
+    let mut figure = None;
+    if let Some(dir) = &a.common.plot {
+        let none: Vec<(&dyn Effect, Vec<f64>)> = Vec::new();
+        let set: Vec<(&dyn Effect, Vec<f64>)> = cal
+            .specs
+            .iter()
+            .map(|s| s.resolve("calibration"))
+            .collect::<Result<_, _>>()?;
+        let before = compare(&l.ev, &l.trips, &none, 1e9);
+        let after = compare(&l.ev, &l.trips, &set, 1e9);
+        let rows: Vec<(String, f64, f64)> = before
+            .trips
+            .iter()
+            .zip(&after.trips)
+            .enumerate()
+            .map(|(i, (b, af))| {
+                let tag = if a.test.contains(&(i + 1)) {
+                    " (test)"
+                } else {
+                    ""
+                };
+                (
+                    format!("{}{tag}", b.file),
+                    b.energy_error_pct,
+                    af.energy_error_pct,
+                )
+            })
+            .collect();
+        let fig = ecotwin::plot::before_after(
+            &rows,
+            &format!(
+                "trip energy error before and after adding {}",
+                names.join(", ")
+            ),
+        )?;
+        figure = Some(save(&fig, dir, "before-after")?);
+    }
     if a.common.json {
         let o = CalibrateOut {
             fitted: &cal.fitted,
@@ -343,5 +473,8 @@ pub fn run_calibrate(a: &CalibrateArgs, out: &mut dyn Write) -> Result<()> {
         )?;
     }
     writeln!(out, "calibrated vehicle: {}", a.out.display())?;
+    if let Some(f) = figure {
+        writeln!(out, "figure: {}", f.display())?;
+    }
     Ok(())
 }

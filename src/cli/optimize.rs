@@ -207,15 +207,7 @@ pub fn run(args: &OptimizeArgs, out: &mut dyn Write) -> Result<()> {
         ..SimOptions::default()
     };
     let (sum, trace) = simulate(&vehicle, &track, &best, &opts)?;
-    let (ref_sum, _) = simulate(
-        &vehicle,
-        &track,
-        &reference,
-        &SimOptions {
-            record_trace: false,
-            ..opts.clone()
-        },
-    )?;
+    let (ref_sum, ref_trace) = simulate(&vehicle, &track, &reference, &opts)?;
     let mut best_named = best.clone();
     best_named.description = format!(
         "GA best on {} (seed {}, {} generations, population {}): {:.1} J, {:.1} km/kWh",
@@ -228,6 +220,26 @@ pub fn run(args: &OptimizeArgs, out: &mut dyn Write) -> Result<()> {
     );
     super::write_file(&strategy_file, &best_named.to_toml()?)?;
     super::write_file(&trace_file, &trace.to_csv())?;
+    let lap = |label: &str, t: &ecotwin::sim::Trace| {
+        (
+            label.to_string(),
+            t.rows.iter().map(|r| r.distance_m).collect::<Vec<_>>(),
+            t.rows.iter().map(|r| r.speed_mps).collect::<Vec<_>>(),
+            t.rows.iter().map(|r| r.throttle).collect::<Vec<_>>(),
+        )
+    };
+    let figure = ecotwin::plot::lap_comparison(
+        &[
+            lap(
+                &format!("reference ({:.0} J)", ref_sum.energy_j),
+                &ref_trace,
+            ),
+            lap(&format!("GA best ({:.0} J)", sum.energy_j), &trace),
+        ],
+        &format!("{}: reference and optimised lap", track.meta.name),
+    )?;
+    figure.write_svg(&args.out.join("lap-comparison.svg"))?;
+    figure.to_png(&args.out.join("lap-comparison.png"))?;
     let summary = make_summary(
         args,
         &sum,
@@ -349,5 +361,12 @@ fn print_table(s: &OptimizeSummary, out: &mut dyn Write) -> Result<()> {
     writeln!(out, "  strategy: {}", s.strategy_file.display())?;
     writeln!(out, "  trace:    {}", s.trace_file.display())?;
     writeln!(out, "  history:  {}", s.history_file.display())?;
+    if let Some(dir) = s.strategy_file.parent() {
+        writeln!(
+            out,
+            "  plot:     {}",
+            dir.join("lap-comparison.png").display()
+        )?;
+    }
     Ok(())
 }
