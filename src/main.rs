@@ -30,6 +30,8 @@ enum Command {
     Calibrate(cli::measure::CalibrateArgs),
     /// Simulate one run: a strategy on a track (forward) or a speed trace (backward).
     Simulate(cli::simulate::SimulateArgs),
+    /// Write measured-style logs from the twin with a hidden effect and sensor trouble.
+    Synth(cli::synth::SynthArgs),
     /// List the built-in vehicles, tracks and strategies.
     Presets,
     /// Vehicle presets.
@@ -62,6 +64,7 @@ fn run(cli: Cli, out: &mut dyn Write) -> anyhow::Result<()> {
         Command::Compare(args) => cli::measure::run_compare(&args, out),
         Command::Diagnose(args) => cli::measure::run_diagnose(&args, out),
         Command::Calibrate(args) => cli::measure::run_calibrate(&args, out),
+        Command::Synth(args) => cli::synth::run(&args, out),
         Command::Presets => cli::presets_cmd::list(out),
         Command::Vehicle {
             action: ShowAction::Show { name },

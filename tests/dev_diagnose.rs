@@ -16,23 +16,31 @@ fn dev_dir() -> Option<PathBuf> {
     if d.exists() {
         Some(d)
     } else {
-        eprintln!("skipped: {} not found (the development data live outside the repository)", d.display());
+        eprintln!(
+            "skipped: {} not found (the development data live outside the repository)",
+            d.display()
+        );
         None
     }
 }
 
 fn case(dir: &Path, n: &str) -> (ecotwin::measure::diagnose::Diagnosis, serde_json::Value) {
-    let Vehicle::SimpleEv(ev) = Vehicle::from_file(&dir.join(format!("case_{n}/vehicle.json"))).unwrap() else {
+    let Vehicle::SimpleEv(ev) =
+        Vehicle::from_file(&dir.join(format!("case_{n}/vehicle.json"))).unwrap()
+    else {
         panic!("dev vehicle is a simple EV")
     };
     let mut trips = Vec::new();
     for k in 1..=3 {
-        let (tel, _) = Telemetry::from_csv(&dir.join(format!("case_{n}/trip_{k:02}.csv")), None).unwrap();
+        let (tel, _) =
+            Telemetry::from_csv(&dir.join(format!("case_{n}/trip_{k:02}.csv")), None).unwrap();
         let (fixed, _) = apply(&tel, &Corrections::default()).unwrap();
         trips.push(Trip::from_telemetry(&fixed, ev.mass_kg).unwrap());
     }
-    let answers: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(dir.join(format!("answers/case_{n}.json"))).unwrap()).unwrap();
+    let answers: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(dir.join(format!("answers/case_{n}.json"))).unwrap(),
+    )
+    .unwrap();
     (diagnose(&ev, &trips, &DiagnoseSettings::default()), answers)
 }
 

@@ -4,6 +4,7 @@ pub mod measure;
 pub mod optimize;
 pub mod presets_cmd;
 pub mod simulate;
+pub mod synth;
 
 use std::path::Path;
 

@@ -289,7 +289,11 @@ mod tests {
         let mut s = EffectSpec::new(&aux::Aux, &[500.0]);
         assert_eq!(s.resolve("v.toml").map(|r| r.1).ok(), Some(vec![500.0]));
         s.params.insert("watts".into(), 1.0);
-        let e = s.resolve("v.toml").err().map(|e| e.to_string()).unwrap_or_default();
+        let e = s
+            .resolve("v.toml")
+            .err()
+            .map(|e| e.to_string())
+            .unwrap_or_default();
         assert!(e.contains("unknown parameter `watts`"), "{e}");
     }
 }

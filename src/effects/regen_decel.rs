@@ -1,8 +1,16 @@
 //! Deceleration-dependent regenerative braking: the share of braking energy the motor
 //! recovers falls in gentle decelerations (VT-CPEM, Fiori et al. 2016):
-//! η_rb = exp(−α/|a|) for a < 0, applied on top of the nominal regen efficiency.
+//! η_rb = exp(−α/|a|) for a < −a_db, applied on top of the nominal regen efficiency.
+//!
+//! The form is meant for braking events; it tends to zero as a → 0⁻, so on a logged speed a
+//! little noise would switch regeneration off in every steady downhill interval. Decelerations
+//! gentler than the deadband a_db = 0.15 m/s² (about 3σ of the acceleration noise of a 1 Hz
+//! log after 1 s smoothing) are treated as steady driving.
 
 use super::{Adjust, Effect, Interval, Nominal, Param};
+
+/// Decelerations gentler than this are steady driving [m/s²].
+pub const DEADBAND_MPS2: f64 = 0.15;
 
 /// Regen efficiency exp(−α/|a|).
 pub struct RegenDecel;
@@ -27,7 +35,7 @@ impl Effect for RegenDecel {
         }]
     }
     fn apply(&self, p: &[f64], iv: &Interval, _n: &Nominal, adj: &mut Adjust) {
-        if iv.accel_mps2 < 0.0 {
+        if iv.accel_mps2 < -DEADBAND_MPS2 {
             adj.regen_efficiency_factor *= (-p[0] / iv.accel_mps2.abs()).exp();
         }
     }

@@ -82,21 +82,12 @@ pub fn calibrate(
     };
     let wins: Vec<_> = train
         .iter()
-        .map(|t| crate::measure::diagnose::windows(t, window_s))
+        .map(|t| crate::measure::diagnose::bins(t, ev, window_s))
         .collect();
     let has_voltage = effects.iter().any(|e| e.channel() == Channel::Voltage);
     let residuals = |x: &[f64]| -> Vec<f64> {
         let set = split(x);
-        let mut r = Vec::new();
-        for (trip, ws) in train.iter().zip(&wins) {
-            let Some(meas) = &trip.measured_j else {
-                continue;
-            };
-            let model = trip.model_j(ev, &set);
-            for w in ws {
-                r.push(meas[w.clone()].iter().sum::<f64>() - model[w.clone()].iter().sum::<f64>());
-            }
-        }
+        let mut r = crate::measure::diagnose::residuals_for(ev, train, &wins, &set);
         if has_voltage {
             for trip in train {
                 if let Some(steps) = trip.voltage_residual_steps(ev, &set) {
@@ -172,7 +163,10 @@ pub fn calibrate(
             }
         }
     }
-    let n_windows: usize = wins.iter().map(|w| w.len()).sum();
+    let n_windows: usize = train
+        .iter()
+        .map(|t| crate::measure::diagnose::windows(t, window_s).len())
+        .sum();
     if n_windows <= fitted.len() {
         warnings.push(format!(
             "{} parameters from {} energy windows: not identifiable (one energy number cannot fix several parameters)",

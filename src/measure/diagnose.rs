@@ -5,7 +5,10 @@
 //! candidate effect is fitted alone by bounded least squares ([`crate::measure::fit`]); its
 //! explained fraction is 1 − SSE(θ̂)/SSE₀, and it is **significant** when the Bayesian
 //! information criterion improves strongly, ΔBIC = n·ln(SSE₀/SSE(θ̂)) − k·ln n > 10 (Kass &
-//! Raftery 1995: "very strong" evidence), and it explains at least a quarter of the residual.
+//! Raftery 1995: "very strong" evidence), it explains at least a quarter of the residual, and
+//! it is large enough to matter: it changes the modelled trip energy by at least 1 % (a
+//! voltage effect: the modelled voltage sag by at least 10 %). The residual is binned by
+//! window and by regime class (standing, traction, braking; [`Bins`]).
 //! Candidates are ranked by ΔBIC, so that an effect with more parameters must earn them (a
 //! three-parameter road-load model can mimic a constant load almost as well as the load itself).
 //! When nothing is significant the diagnosis says so: the model is then as good as the data
@@ -32,6 +35,10 @@ pub struct DiagnoseSettings {
     pub min_delta_bic: f64,
     /// Smallest explained fraction of a significant effect (default 0.25).
     pub min_explained: f64,
+    /// Smallest practical size: a significant energy effect must change the modelled trip
+    /// energy by at least this fraction on average (default 0.01), and a voltage effect the
+    /// modelled voltage sag by at least ten times that (default 0.1 of the nominal R·I).
+    pub min_energy_change: f64,
 }
 
 impl Default for DiagnoseSettings {
@@ -40,6 +47,7 @@ impl Default for DiagnoseSettings {
             window_s: 60.0,
             min_delta_bic: 10.0,
             min_explained: 0.25,
+            min_energy_change: 0.01,
         }
     }
 }
@@ -92,29 +100,119 @@ pub fn windows(trip: &Trip, window_s: f64) -> Vec<std::ops::Range<usize>> {
     out
 }
 
-/// The energy residuals of every window of every trip for one effect with parameters `p`.
+/// The residual bins of one trip: every interval belongs to one (window, regime class) bin,
+/// with the classes standing still, traction (nominal wheel power > 0) and braking, so that
+/// the fit sees *where* in a window the energy is missing (an auxiliary load also while
+/// stopped, a regen effect only while braking, a drag only under traction).
+#[derive(Debug, Clone)]
+pub struct Bins {
+    pub of_interval: Vec<usize>,
+    pub count: usize,
+}
+
+/// Bins of a trip for windows of `window_s`.
+pub fn bins(trip: &Trip, ev: &SimpleEv, window_s: f64) -> Bins {
+    let nominal = trip.model_j(ev, &[]);
+    let mut of_interval = vec![0; trip.intervals.len()];
+    for (w, range) in windows(trip, window_s).into_iter().enumerate() {
+        for k in range {
+            let iv = &trip.intervals[k];
+            let class = if iv.speed_mps < 0.5 {
+                0
+            } else if nominal[k] - ev.aux_power_w * iv.dt_s > 0.0 {
+                1
+            } else {
+                2
+            };
+            of_interval[k] = 3 * w + class;
+        }
+    }
+    let count = of_interval.iter().max().map_or(0, |m| m + 1);
+    Bins { of_interval, count }
+}
+
+/// The energy residuals of every non-empty bin of every trip for one effect with parameters `p`.
 pub fn energy_residuals(
     ev: &SimpleEv,
     trips: &[Trip],
-    wins: &[Vec<std::ops::Range<usize>>],
+    bins: &[Bins],
     effect: Option<&dyn Effect>,
     p: &[f64],
 ) -> Vec<f64> {
     let set: Vec<(&dyn Effect, Vec<f64>)> =
         effect.map(|e| vec![(e, p.to_vec())]).unwrap_or_default();
+    residuals_for(ev, trips, bins, &set)
+}
+
+/// The bin residuals for any set of effects.
+pub fn residuals_for(
+    ev: &SimpleEv,
+    trips: &[Trip],
+    bins: &[Bins],
+    set: &crate::measure::trip::EffectSet,
+) -> Vec<f64> {
     let mut r = Vec::new();
-    for (trip, ws) in trips.iter().zip(wins) {
+    for (trip, b) in trips.iter().zip(bins) {
         let Some(meas) = &trip.measured_j else {
             continue;
         };
-        let model = trip.model_j(ev, &set);
-        for w in ws {
-            let m: f64 = meas[w.clone()].iter().sum();
-            let s: f64 = model[w.clone()].iter().sum();
-            r.push(m - s);
+        let model = trip.model_j(ev, set);
+        let mut acc = vec![0.0; b.count];
+        let mut used = vec![false; b.count];
+        for (k, &bin) in b.of_interval.iter().enumerate() {
+            acc[bin] += meas[k] - model[k];
+            used[bin] = true;
         }
+        r.extend(acc.iter().zip(&used).filter(|(_, u)| **u).map(|(a, _)| *a));
     }
     r
+}
+
+/// Mean over trips of |E_model(effect) − E_model(nominal)| / |E_measured|.
+fn energy_change(ev: &SimpleEv, trips: &[Trip], effect: &dyn Effect, p: &[f64]) -> f64 {
+    let set: Vec<(&dyn Effect, Vec<f64>)> = vec![(effect, p.to_vec())];
+    let mut acc = 0.0;
+    let mut n = 0.0;
+    for trip in trips {
+        let Some(meas) = &trip.measured_j else {
+            continue;
+        };
+        let m: f64 = meas.iter().sum();
+        let with: f64 = trip.model_j(ev, &set).iter().sum();
+        let without: f64 = trip.model_j(ev, &[]).iter().sum();
+        acc += (with - without).abs() / m.abs().max(1.0);
+        n += 1.0;
+    }
+    if n > 0.0 {
+        acc / n
+    } else {
+        0.0
+    }
+}
+
+/// RMS change of the modelled terminal voltage by the effect, relative to the RMS of the
+/// nominal voltage sag R·I.
+fn voltage_change(ev: &SimpleEv, trips: &[Trip], effect: &dyn Effect, p: &[f64]) -> f64 {
+    let set: Vec<(&dyn Effect, Vec<f64>)> = vec![(effect, p.to_vec())];
+    let (mut d2, mut s2) = (0.0, 0.0);
+    for trip in trips {
+        let (Some(with), Some(without), Some(i)) = (
+            trip.model_voltage_v(ev, &set),
+            trip.model_voltage_v(ev, &[]),
+            &trip.current_a,
+        ) else {
+            continue;
+        };
+        for k in 0..with.len() {
+            d2 += (with[k] - without[k]).powi(2);
+            s2 += (ev.battery_resistance_ohm * i[k]).powi(2);
+        }
+    }
+    if s2 > 0.0 {
+        (d2 / s2).sqrt()
+    } else {
+        0.0
+    }
 }
 
 fn voltage_residuals(
@@ -220,9 +318,9 @@ pub fn identifiability_warnings(effect: &dyn Effect, fit: &FitResult) -> Vec<Str
 
 /// Ranks every registered effect on the trips.
 pub fn diagnose(ev: &SimpleEv, trips: &[Trip], settings: &DiagnoseSettings) -> Diagnosis {
-    let wins: Vec<_> = trips
+    let wins: Vec<Bins> = trips
         .iter()
-        .map(|t| windows(t, settings.window_s))
+        .map(|t| bins(t, ev, settings.window_s))
         .collect();
     let nom = nominal(ev);
     let e0 = energy_residuals(ev, trips, &wins, None, &[]);
@@ -251,7 +349,16 @@ pub fn diagnose(ev: &SimpleEv, trips: &[Trip], settings: &DiagnoseSettings) -> D
         crate::effects::normalize_angles(effect, &mut fit.params);
         let explained = (1.0 - fit.sse / sse0).max(0.0);
         let delta_bic = n as f64 * (sse0 / fit.sse.max(1e-300)).ln() - k as f64 * (n as f64).ln();
-        let significant = delta_bic > settings.min_delta_bic && explained >= settings.min_explained;
+        let size = match effect.channel() {
+            Channel::Energy => {
+                energy_change(ev, trips, effect, &fit.params) >= settings.min_energy_change
+            }
+            Channel::Voltage => {
+                voltage_change(ev, trips, effect, &fit.params) >= 10.0 * settings.min_energy_change
+            }
+        };
+        let significant =
+            delta_bic > settings.min_delta_bic && explained >= settings.min_explained && size;
         let spec = effect.params();
         let after = match effect.channel() {
             Channel::Energy => mean_abs_trip_error(ev, trips, Some(effect), &fit.params),
@@ -294,12 +401,26 @@ pub fn diagnose(ev: &SimpleEv, trips: &[Trip], settings: &DiagnoseSettings) -> D
     });
     let top = out.iter().find(|c| c.significant).map(|c| c.name.clone());
     let verdict = match out.iter().find(|c| c.significant) {
-        Some(c) => format!(
-            "most likely missing: {} ({:.0} % of the residual explained). {}",
-            c.name,
-            100.0 * c.explained_fraction,
-            c.explanation
-        ),
+        Some(c) => {
+            let mut v = format!(
+                "most likely missing: {} ({:.0} % of the residual explained). {}",
+                c.name,
+                100.0 * c.explained_fraction,
+                c.explanation
+            );
+            // a runner-up within 2 of ΔBIC is not distinguishable (Kass & Raftery)
+            if let Some(r) = out
+                .iter()
+                .filter(|o| o.significant && o.name != c.name && o.channel == c.channel)
+                .find(|o| c.delta_bic - o.delta_bic < 2.0)
+            {
+                v.push_str(&format!(
+                    " Note: {} explains these data almost as well (ΔBIC {:.1} against {:.1}); the data cannot tell the two apart.",
+                    r.name, r.delta_bic, c.delta_bic
+                ));
+            }
+            v
+        }
         None => "nothing significant: no candidate effect explains the residual better than the noise; the nominal model is as good as these data can tell".into(),
     };
     Diagnosis {

@@ -133,7 +133,7 @@
 //! | `elevation_holds` | on, 5–15 s, catch-up ≥ 2 m, ≥ 20 m driven | elevation frozen while moving and then catching up is bridged linearly over distance |
 //! | `elevation_jumps` | on, ±5 s window, 4σ, ≥ 5 m | Hampel filter: isolated outliers from the running median are interpolated |
 //! | `speed_smoothing` | on, σ = 1 s | Gaussian in time |
-//! | `elevation_smoothing` | on, σ = 100 m | Gaussian over travelled distance (standstill rows share one point) |
+//! | `elevation_smoothing` | on, σ = 30 m | Gaussian over travelled distance (standstill rows share one point) |
 //! | `battery_lag` | off, 0 s | battery voltage, current, power and SoC taken at t + `lag_s` |
 //!
 //! The defaults follow the published minibus pipeline, with one deliberate change: elevation is
@@ -158,4 +158,5 @@ pub mod calibrate;
 pub mod compare;
 pub mod diagnose;
 pub mod fit;
+pub mod synth;
 pub mod trip;

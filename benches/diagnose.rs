@@ -1,0 +1,38 @@
+//! Criterion benchmark: `diagnose` on 4 synthetic trips of 1000 s at 1 Hz (target < 1 s).
+//! The trips are made once by `synth` (hidden wind) and imported through the normal path.
+
+use criterion::{black_box, criterion_group, criterion_main, Criterion};
+use ecotwin::measure::corrections::{apply, Corrections};
+use ecotwin::measure::diagnose::{diagnose, DiagnoseSettings};
+use ecotwin::measure::synth::{default_effect, synthesize, SynthSettings};
+use ecotwin::measure::trip::Trip;
+use ecotwin::vehicle::{presets, Vehicle};
+
+fn bench(c: &mut Criterion) {
+    let Vehicle::SimpleEv(ev) = presets::vehicle("minibus-ev").expect("preset") else {
+        unreachable!("minibus-ev is a simple EV")
+    };
+    let settings = SynthSettings {
+        trips: 4,
+        duration_s: [1000.0, 1000.0],
+        effect: Some(default_effect("wind", &ev).expect("wind")),
+        ..SynthSettings::default()
+    };
+    let trips: Vec<Trip> = synthesize(&ev, &settings)
+        .expect("synth")
+        .iter()
+        .map(|t| {
+            let (fixed, _) = apply(&t.telemetry, &Corrections::default()).expect("corrections");
+            Trip::from_telemetry(&fixed, ev.mass_kg).expect("trip")
+        })
+        .collect();
+    let mut g = c.benchmark_group("diagnose");
+    g.sample_size(10);
+    g.bench_function("4_trips_1000_s_1_hz", |b| {
+        b.iter(|| diagnose(black_box(&ev), &trips, &DiagnoseSettings::default()))
+    });
+    g.finish();
+}
+
+criterion_group!(benches, bench);
+criterion_main!(benches);
