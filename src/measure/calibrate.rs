@@ -82,7 +82,7 @@ pub fn calibrate(
     };
     let wins: Vec<_> = train
         .iter()
-        .map(|t| crate::measure::diagnose::bins(t, ev, window_s))
+        .map(|t| crate::measure::diagnose::bins(t, window_s))
         .collect();
     let has_voltage = effects.iter().any(|e| e.channel() == Channel::Voltage);
     let residuals = |x: &[f64]| -> Vec<f64> {

@@ -7,8 +7,7 @@
 //! information criterion improves strongly, ΔBIC = n·ln(SSE₀/SSE(θ̂)) − k·ln n > 10 (Kass &
 //! Raftery 1995: "very strong" evidence), it explains at least a quarter of the residual, and
 //! it is large enough to matter: it changes the modelled trip energy by at least 1 % (a
-//! voltage effect: the modelled voltage sag by at least 10 %). The residual is binned by
-//! window and by regime class (standing, traction, braking; [`Bins`]).
+//! voltage effect: the modelled voltage sag by at least 10 %).
 //! Candidates are ranked by ΔBIC, so that an effect with more parameters must earn them (a
 //! three-parameter road-load model can mimic a constant load almost as well as the load itself).
 //! When nothing is significant the diagnosis says so: the model is then as good as the data
@@ -100,10 +99,12 @@ pub fn windows(trip: &Trip, window_s: f64) -> Vec<std::ops::Range<usize>> {
     out
 }
 
-/// The residual bins of one trip: every interval belongs to one (window, regime class) bin,
-/// with the classes standing still, traction (nominal wheel power > 0) and braking, so that
-/// the fit sees *where* in a window the energy is missing (an auxiliary load also while
-/// stopped, a regen effect only while braking, a drag only under traction).
+/// The residual bins of one trip: the window each interval belongs to.
+///
+/// (Splitting each window further by regime — standing, traction, braking — was tried and
+/// dropped: on the synthetic acceptance data it bought nothing, and on real logs whose model
+/// misses several things at once it let a traction-only effect win over the auxiliary load
+/// that the stops show.)
 #[derive(Debug, Clone)]
 pub struct Bins {
     pub of_interval: Vec<usize>,
@@ -111,24 +112,18 @@ pub struct Bins {
 }
 
 /// Bins of a trip for windows of `window_s`.
-pub fn bins(trip: &Trip, ev: &SimpleEv, window_s: f64) -> Bins {
-    let nominal = trip.model_j(ev, &[]);
+pub fn bins(trip: &Trip, window_s: f64) -> Bins {
     let mut of_interval = vec![0; trip.intervals.len()];
-    for (w, range) in windows(trip, window_s).into_iter().enumerate() {
-        for k in range {
-            let iv = &trip.intervals[k];
-            let class = if iv.speed_mps < 0.5 {
-                0
-            } else if nominal[k] - ev.aux_power_w * iv.dt_s > 0.0 {
-                1
-            } else {
-                2
-            };
-            of_interval[k] = 3 * w + class;
+    let ranges = windows(trip, window_s);
+    for (w, range) in ranges.iter().enumerate() {
+        for k in range.clone() {
+            of_interval[k] = w;
         }
     }
-    let count = of_interval.iter().max().map_or(0, |m| m + 1);
-    Bins { of_interval, count }
+    Bins {
+        of_interval,
+        count: ranges.len(),
+    }
 }
 
 /// The energy residuals of every non-empty bin of every trip for one effect with parameters `p`.
@@ -318,10 +313,7 @@ pub fn identifiability_warnings(effect: &dyn Effect, fit: &FitResult) -> Vec<Str
 
 /// Ranks every registered effect on the trips.
 pub fn diagnose(ev: &SimpleEv, trips: &[Trip], settings: &DiagnoseSettings) -> Diagnosis {
-    let wins: Vec<Bins> = trips
-        .iter()
-        .map(|t| bins(t, ev, settings.window_s))
-        .collect();
+    let wins: Vec<Bins> = trips.iter().map(|t| bins(t, settings.window_s)).collect();
     let nom = nominal(ev);
     let e0 = energy_residuals(ev, trips, &wins, None, &[]);
     let v0 = voltage_residuals(ev, trips, None, &[]);
