@@ -124,7 +124,7 @@ impl SpeedTrace {
             n += 1.0;
             let next_moves = i + 1 == d.len() || d[i + 1] > d[i] + 1e-6;
             if next_moves {
-                if dd.last().map_or(true, |&last| d[i] > last + 1e-6) {
+                if dd.last().is_none_or(|&last| d[i] > last + 1e-6) {
                     dd.push(d[i]);
                     zz.push(acc / n);
                 }
