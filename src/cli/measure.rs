@@ -59,6 +59,16 @@ pub struct CalibrateArgs {
     pub out: PathBuf,
 }
 
+fn load_mapping(a: &MeasureArgs) -> Result<Option<Mapping>> {
+    Ok(match &a.mapping {
+        None => None,
+        Some(m) if Path::new(m).exists() || m.ends_with(".toml") => {
+            Some(Mapping::from_toml_file(Path::new(m))?)
+        }
+        Some(m) => Some(Mapping::builtin(m)?),
+    })
+}
+
 struct Loaded {
     ev: SimpleEv,
     trips: Vec<Trip>,
@@ -73,13 +83,7 @@ fn load(a: &MeasureArgs) -> Result<Loaded> {
             a.vehicle
         );
     };
-    let mapping = match &a.mapping {
-        None => None,
-        Some(m) if Path::new(m).exists() || m.ends_with(".toml") => {
-            Some(Mapping::from_toml_file(Path::new(m))?)
-        }
-        Some(m) => Some(Mapping::builtin(m)?),
-    };
+    let mapping = load_mapping(a)?;
     let corr = if a.no_corrections {
         Corrections::none()
     } else {
@@ -201,7 +205,79 @@ fn compare_plots(
     Ok(files)
 }
 
+/// Forward comparison for a throttle-driven car: the logged throttle drives the twin.
+fn run_forward_compare(
+    a: &MeasureArgs,
+    car: &ecotwin::vehicle::SemCar,
+    out: &mut dyn Write,
+) -> Result<()> {
+    let mapping = load_mapping(a)?;
+    let mut rows = Vec::new();
+    let mut issues = Vec::new();
+    for path in &a.telemetry {
+        let (tel, report) = Telemetry::from_csv(path, mapping.as_ref())?;
+        for i in &report.issues {
+            issues.push(format!("{}:{}: {}", path.display(), i.line, i.message));
+        }
+        rows.extend(ecotwin::measure::forward::forward_compare(car, &tel)?);
+    }
+    let (m, s): (f64, f64) = rows.iter().fold((0.0, 0.0), |(m, s), r| {
+        (m + r.energy_measured_j, s + r.energy_model_j)
+    });
+    let mean_abs =
+        rows.iter().map(|r| r.energy_error_pct.abs()).sum::<f64>() / rows.len().max(1) as f64;
+    let overall = ecotwin::measure::compare::Overall {
+        energy_error_pct: 100.0 * (s - m) / m.abs().max(1.0),
+        mean_abs_trip_error_pct: mean_abs,
+    };
+    if a.json {
+        let o = serde_json::json!({ "mode": "forward", "trips": rows, "overall": overall, "data_issues": issues });
+        writeln!(out, "{}", serde_json::to_string_pretty(&o)?)?;
+        return Ok(());
+    }
+    writeln!(
+        out,
+        "forward mode: the logged throttle drives {}",
+        car.params.name
+    )?;
+    writeln!(out, "piece                 duration s  distance m (log / model)  speed RMSE m/s  current RMSE A   measured J     model J   error %")?;
+    for r in &rows {
+        writeln!(
+            out,
+            "{:<20} {:>10.1} {:>12.0} / {:<9.0} {:>12.2} {:>14} {:>12.0} {:>11.0} {:>+9.1}",
+            r.file,
+            r.duration_s,
+            r.distance_measured_m,
+            r.distance_model_m,
+            r.speed_rmse_mps,
+            r.current_rmse_a
+                .map_or("-".to_string(), |c| format!("{c:.2}")),
+            r.energy_measured_j,
+            r.energy_model_j,
+            r.energy_error_pct
+        )?;
+    }
+    if rows.iter().any(|r| r.voltage_from_model) {
+        writeln!(
+            out,
+            "(no voltage logged: the measured energy is ∫ V_model·I_measured dt)"
+        )?;
+    }
+    writeln!(
+        out,
+        "overall: energy error {:+.2} %, mean |error| {:.2} %",
+        overall.energy_error_pct, overall.mean_abs_trip_error_pct
+    )?;
+    for i in issues.iter().take(10) {
+        writeln!(out, "  data: {i}")?;
+    }
+    Ok(())
+}
+
 pub fn run_compare(a: &MeasureArgs, out: &mut dyn Write) -> Result<()> {
+    if let Vehicle::SemCar(car) = super::load_vehicle(&a.vehicle)? {
+        return run_forward_compare(a, &car, out);
+    }
     let l = load(a)?;
     let effects = vehicle_effects(&l.ev)?;
     let c = compare(&l.ev, &l.trips, &effects, 1000.0);

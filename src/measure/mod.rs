@@ -158,5 +158,6 @@ pub mod calibrate;
 pub mod compare;
 pub mod diagnose;
 pub mod fit;
+pub mod forward;
 pub mod synth;
 pub mod trip;
