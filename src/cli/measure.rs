@@ -328,6 +328,39 @@ pub fn run_compare(a: &MeasureArgs, out: &mut dyn Write) -> Result<()> {
             r.residual_share_pct
         )?;
     }
+    let mut worst: Vec<_> = c
+        .segments
+        .iter()
+        .filter(|g| g.energy_measured_j.abs() > 0.0)
+        .collect();
+    worst.sort_by(|a, b| {
+        b.energy_error_pct
+            .abs()
+            .total_cmp(&a.energy_error_pct.abs())
+    });
+    if !worst.is_empty() {
+        writeln!(
+            out,
+            "\nwhere it fails, by 1 km segment (the five worst of {}):",
+            c.segments.len()
+        )?;
+        writeln!(
+            out,
+            "trip                     from m     to m     measured J       model J   error %"
+        )?;
+        for g in worst.iter().take(5) {
+            writeln!(
+                out,
+                "{:<22} {:>8.0} {:>8.0} {:>14.0} {:>13.0} {:>+9.1}",
+                g.file,
+                g.start_m,
+                g.end_m,
+                g.energy_measured_j,
+                g.energy_model_j,
+                g.energy_error_pct
+            )?;
+        }
+    }
     for f in &figures {
         writeln!(out, "figure: {}", f.display())?;
     }
