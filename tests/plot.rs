@@ -237,10 +237,10 @@ fn svg_is_well_formed_with_labels_legend_and_one_path_per_series() {
     let legend = texts_of_class(&doc, "legend-label");
     assert_eq!(
         legend,
-        vec!["measured", "measured", "model", "measured", "model"]
+        vec!["measured", "measured", "model", "measured", "model", "measured", "model"]
     );
     let expected: usize = figure.panels.iter().map(Panel::series_count).sum();
-    assert_eq!(expected, 5);
+    assert_eq!(expected, 7);
     assert_eq!(series_paths(&doc), expected);
     assert!(!svg.contains("NaN") && !svg.contains("inf"));
 }
@@ -594,6 +594,8 @@ fn large_values_get_prefixed_units() {
             "time [s]",
             "battery power [kW]",
             "distance [km]",
+            "cumulative energy [MJ]",
+            "time [s]",
             "cumulative energy [MJ]"
         ]
     );
@@ -722,7 +724,7 @@ fn a_bad_size_is_rejected() {
     );
     let figure = trip_figure(&trip()).with_size(960, 300);
     assert!(error_of(&figure)
-        .contains("`height_px` = 300: expected at least 60 + 140 px per panel for 3 panels"));
+        .contains("`height_px` = 300: expected at least 60 + 140 px per panel for 4 panels"));
 }
 
 #[test]

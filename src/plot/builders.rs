@@ -115,9 +115,25 @@ pub fn measured_vs_model(
                         .with_dash(Dash::Dashed),
                 ],
             )
-            .with_title("Cumulative battery energy"),
+            .with_title("Cumulative battery energy over distance"),
         )
-        .with_size(960, 900);
+        .with_panel(
+            Panel::lines(
+                Axis::new("time", "s"),
+                Axis::new("cumulative energy", &eu).with_zero(),
+                vec![
+                    Line::new("measured", time_s, &scaled(cumulative_measured_j, ef))
+                        .with_colour(MEASURED)
+                        .with_width_px(2.2),
+                    Line::new("model", time_s, &scaled(cumulative_model_j, ef))
+                        .with_colour(MODEL)
+                        .with_width_px(2.2)
+                        .with_dash(Dash::Dashed),
+                ],
+            )
+            .with_title("Cumulative battery energy over time"),
+        )
+        .with_size(960, 1180);
     figure.validate()?;
     Ok(figure)
 }
