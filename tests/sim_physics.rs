@@ -345,3 +345,46 @@ fn backward_mode_on_a_drive_cycle() {
         s.violations
     );
 }
+
+/// A pack that sags below its cut-off stops the run at the crossing, inside a step, with a
+/// violation, and the ledger still closes.
+#[test]
+fn battery_cut_off_ends_the_run_where_it_is_crossed() {
+    // a nearly empty pack (OCV 3.11 V per cell) with a high resistance
+    let text = presets::vehicle_toml("sem-uc")
+        .unwrap()
+        .replace("r0_ohm = 0.035", "r0_ohm = 0.1")
+        .replace("initial_soc = 0.9", "initial_soc = 0.05");
+    let weak = Vehicle::from_toml_str(Path::new("weak.toml"), &text).unwrap();
+    let opts = SimOptions {
+        record_trace: true,
+        ..SimOptions::default()
+    };
+    let (s, tr) = simulate(
+        &weak,
+        &presets::track("sem-london-2017").unwrap(),
+        &presets::strategy("reference").unwrap(),
+        &opts,
+    )
+    .unwrap();
+    assert_eq!(
+        s.end_reason,
+        ecotwin::sim::EndReason::Cutoff,
+        "{:?}",
+        s.violations
+    );
+    assert!(
+        s.violations.iter().any(|v| v.contains("cut-off")),
+        "{:?}",
+        s.violations
+    );
+    let u = s.min_cell_voltage_v.unwrap();
+    assert!(
+        (u - 2.65).abs() < 0.01,
+        "stopped at {u} V, not at the crossing"
+    );
+    // the crossing is inside a step: the last step is shorter than the default
+    let n = tr.rows.len();
+    assert!(tr.rows[n - 1].time_s - tr.rows[n - 2].time_s < ecotwin::sim::DEFAULT_STEP_S - 1e-9);
+    assert!(s.balance_error_rel() < 1e-3);
+}

@@ -6,7 +6,8 @@
 //! fall on its end: throttle breakpoints and distance triggers, the freewheel releasing
 //! (motor torque crossing zero, located by linear interpolation of the torque over the
 //! step) or engaging (rotor catching the wheel, located by bisection of the closed form),
-//! the car coming to rest, the time limit and the finish line.
+//! the car coming to rest, the battery cut-off (cell voltage crossing it, linear in the
+//! step), the time limit and the finish line.
 
 use crate::error::{Error, Result};
 use crate::strategy::{Segment, Strategy, ThrottlePlan, ThrottleRunner};
@@ -219,6 +220,17 @@ impl<'a> Sim<'a> {
         let release = t2 <= 0.0 || k2.ds.drive_force_n <= 0.0;
         if release && t1 > 0.0 {
             let f = (t1 / (t1 - t2)).clamp(0.0, 1.0);
+            event_frac = Some(event_frac.map_or(f, |g| g.min(f)));
+        }
+        // battery cut-off crossed inside the step: end the step where the cell voltage
+        // reaches it (linear in the step), so the run stops at the crossing
+        let b = &self.car.battery;
+        let (u1, u2) = (
+            k1.ds.battery_voltage_v / b.series_cells,
+            k2.ds.battery_voltage_v / b.series_cells,
+        );
+        if u1 > b.cutoff_cell_v && u2 > 0.0 && u2 < b.cutoff_cell_v {
+            let f = ((u1 - b.cutoff_cell_v) / (u1 - u2)).clamp(0.0, 1.0);
             event_frac = Some(event_frac.map_or(f, |g| g.min(f)));
         }
         Attempt {
@@ -580,7 +592,8 @@ pub fn simulate_plan(
             };
             trace.rows.push(row(&sim, &st, &k, k.a));
         }
-        if min_cell_v < car.battery.cutoff_cell_v {
+        // (within 0.1 mV: a step shortened to the crossing ends on it)
+        if min_cell_v < car.battery.cutoff_cell_v + 1e-4 {
             violations.push(format!(
                 "battery cut-off: cell voltage {:.3} V below {:.2} V at t = {:.1} s",
                 min_cell_v, car.battery.cutoff_cell_v, st.t
