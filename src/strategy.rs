@@ -150,17 +150,11 @@ impl Strategy {
 
     /// Parses a strategy TOML document; `path` names it in errors.
     pub fn from_toml_str(path: &Path, text: &str) -> Result<Self> {
-        if text.trim().is_empty() {
-            return Err(Error::EmptyFile {
-                path: path.into(),
-                expected: "a strategy (`name`, `index` and `[[pulse]]` entries or a `[table]`)"
-                    .into(),
-            });
-        }
-        let f: StrategyFile = toml::from_str(text).map_err(|e| Error::Parse {
-            path: path.into(),
-            message: crate::vehicle::toml_message(&e, text),
-        })?;
+        let f: StrategyFile = crate::io::parse_toml(
+            path,
+            text,
+            "a strategy (`name`, `index` and `[[pulse]]` entries or a `[table]`)",
+        )?;
         Self::from_spec(f, &path.display().to_string())
     }
 

@@ -362,16 +362,11 @@ impl Track {
 
 /// Parses track metadata TOML, with the file name in errors.
 pub fn parse_meta(path: &Path, text: &str) -> Result<TrackMeta> {
-    if text.trim().is_empty() {
-        return Err(Error::EmptyFile {
-            path: path.into(),
-            expected: "track metadata (name, profile_csv, closed_loop, lap_length_m, …)".into(),
-        });
-    }
-    toml::from_str(text).map_err(|e| Error::Parse {
-        path: path.into(),
-        message: crate::vehicle::toml_message(&e, text),
-    })
+    crate::io::parse_toml(
+        path,
+        text,
+        "track metadata (name, profile_csv, closed_loop, lap_length_m, …)",
+    )
 }
 
 fn validate_meta(m: &TrackMeta, csv_path: &Path) -> Result<()> {

@@ -18,6 +18,38 @@ pub fn read_text(path: &Path) -> Result<String> {
     })
 }
 
+/// Parses a TOML document into `T`. An empty document is an [`Error::EmptyFile`] that says
+/// what was `expected`; a syntax error, an unknown key or a missing key is an
+/// [`Error::Parse`] naming the line.
+pub fn parse_toml<T: serde::de::DeserializeOwned>(
+    path: &Path,
+    text: &str,
+    expected: &str,
+) -> Result<T> {
+    if text.trim().is_empty() {
+        return Err(Error::EmptyFile {
+            path: path.into(),
+            expected: expected.into(),
+        });
+    }
+    toml::from_str(text).map_err(|e| Error::Parse {
+        path: path.into(),
+        message: toml_message(&e, text),
+    })
+}
+
+/// A one-line TOML error message with the line number of the offending key.
+pub fn toml_message(e: &toml::de::Error, text: &str) -> String {
+    let msg = e.message().trim().replace('\n', " ");
+    match e.span() {
+        Some(span) => {
+            let line = text[..span.start.min(text.len())].matches('\n').count() + 1;
+            format!("line {line}: {msg}")
+        }
+        None => msg,
+    }
+}
+
 /// Writes `bytes` to `path` atomically (temporary file + rename).
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
     let dir = path

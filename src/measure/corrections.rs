@@ -238,7 +238,7 @@ impl Corrections {
     pub fn from_toml_str(path: &Path, text: &str) -> Result<Self> {
         let c: Corrections = toml::from_str(text).map_err(|e| Error::Parse {
             path: path.into(),
-            message: crate::vehicle::toml_message(&e, text),
+            message: crate::io::toml_message(&e, text),
         })?;
         c.validate()?;
         Ok(c)

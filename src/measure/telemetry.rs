@@ -812,16 +812,11 @@ impl Mapping {
 
     /// Parses mapping TOML (`path` names it in errors) and validates it.
     pub fn from_toml_str(path: &Path, text: &str) -> Result<Self> {
-        if text.trim().is_empty() {
-            return Err(Error::EmptyFile {
-                path: path.into(),
-                expected: "a column mapping ([time], [columns.<channel>] …)".into(),
-            });
-        }
-        let mut m: Mapping = toml::from_str(text).map_err(|e| Error::Parse {
-            path: path.into(),
-            message: crate::vehicle::toml_message(&e, text),
-        })?;
+        let mut m: Mapping = crate::io::parse_toml(
+            path,
+            text,
+            "a column mapping ([time], [columns.<channel>] …)",
+        )?;
         m.path = Some(path.into());
         m.validate()?;
         Ok(m)

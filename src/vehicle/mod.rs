@@ -19,6 +19,7 @@ use std::path::Path;
 use serde::Deserialize;
 
 use crate::error::{Error, Result};
+pub use crate::io::toml_message;
 pub use sem_car::{SemCar, SemCarParams};
 pub use simple_ev::SimpleEv;
 
@@ -135,17 +136,5 @@ impl Vehicle {
         })?;
         p.validate(&path.display().to_string())?;
         Ok(Vehicle::SimpleEv(p))
-    }
-}
-
-/// A one-line TOML error message with the line number of the offending key.
-pub fn toml_message(e: &toml::de::Error, text: &str) -> String {
-    let msg = e.message().trim().replace('\n', " ");
-    match e.span() {
-        Some(span) => {
-            let line = text[..span.start.min(text.len())].matches('\n').count() + 1;
-            format!("line {line}: {msg}")
-        }
-        None => msg,
     }
 }
