@@ -987,17 +987,11 @@ fn synthesize_trip(
             }
             let r = ev.battery_resistance_ohm + adj.battery_resistance_ohm;
             let ocv = ev.battery_ocv_v;
-            let current = if r.abs() < 1e-12 {
-                p / ocv
-            } else {
-                let disc = ocv * ocv - 4.0 * r * p;
-                if disc < 0.0 {
-                    return Err(Error::Simulation(format!(
-                        "synth {name}: t = {:.1} s: the pack (OCV {ocv} V, {r:.3} Ω) cannot deliver {p:.0} W",
-                        step as f64 * STEP_S
-                    )));
-                }
-                (ocv - disc.sqrt()) / (2.0 * r)
+            let Some(current) = crate::vehicle::simple_ev::ocv_r_current_a(ocv, r, p) else {
+                return Err(Error::Simulation(format!(
+                    "synth {name}: t = {:.1} s: the pack (OCV {ocv} V, {r:.3} Ω) cannot deliver {p:.0} W",
+                    step as f64 * STEP_S
+                )));
             };
             energy += e;
             row_power[j] += e; // over one second: mean power = energy

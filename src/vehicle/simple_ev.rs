@@ -26,6 +26,17 @@ fn default_initial_soc() -> f64 {
     0.9
 }
 
+/// Current [A] of an open-circuit voltage `ocv_v` behind `r_ohm` delivering terminal power
+/// `power_w`: (OCV − √(OCV² − 4RP))/(2R); `None` when the pack cannot deliver it.
+#[inline]
+pub fn ocv_r_current_a(ocv_v: f64, r_ohm: f64, power_w: f64) -> Option<f64> {
+    if r_ohm.abs() < 1e-12 {
+        return Some(power_w / ocv_v);
+    }
+    let disc = ocv_v * ocv_v - 4.0 * r_ohm * power_w;
+    (disc >= 0.0).then(|| (ocv_v - disc.sqrt()) / (2.0 * r_ohm))
+}
+
 /// Simple EV parameters (a flat file; the keys of `hidden-effects-dev/vehicle.json`).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -128,16 +139,7 @@ impl SimpleEv {
     /// pack cannot deliver it.
     #[inline]
     pub fn battery_current_a(&self, power_w: f64) -> Option<f64> {
-        let (e, r) = (self.battery_ocv_v, self.battery_resistance_ohm);
-        if r == 0.0 {
-            return Some(power_w / e);
-        }
-        let disc = e * e - 4.0 * r * power_w;
-        if disc < 0.0 {
-            None
-        } else {
-            Some((e - disc.sqrt()) / (2.0 * r))
-        }
+        ocv_r_current_a(self.battery_ocv_v, self.battery_resistance_ohm, power_w)
     }
 
     /// Checks every parameter; errors name the key.
