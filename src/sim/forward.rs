@@ -349,7 +349,8 @@ impl<'a> Sim<'a> {
             let duty = car.controller.duty(h);
             max_ib = n * duty * i_peak / eta;
         } else {
-            new.l_no_load(n * m.friction_torque_nm() * r.int_omega);
+            new.ledger
+                .add(Flow::MotorNoLoad, n * m.friction_torque_nm() * r.int_omega);
             new.v_rc = st.v_rc + dt * k1.vrc_rate;
             new.last_ib = 0.0;
         }
@@ -364,13 +365,6 @@ impl<'a> Sim<'a> {
             engage,
             catch_frac,
         }
-    }
-}
-
-impl State {
-    #[inline]
-    fn l_no_load(&mut self, e: f64) {
-        self.ledger.add(Flow::MotorNoLoad, e);
     }
 }
 
