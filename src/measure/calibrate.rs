@@ -9,7 +9,6 @@ use crate::effects::{Channel, Effect, EffectSpec};
 use crate::error::{Error, Result};
 use crate::measure::compare::{compare, Overall};
 use crate::measure::diagnose::identifiability_warnings;
-use crate::measure::fit::least_squares;
 use crate::measure::trip::Trip;
 use crate::vehicle::SimpleEv;
 
@@ -65,9 +64,6 @@ pub fn calibrate(
         }
     }
     let specs: Vec<_> = effects.iter().map(|e| e.params()).collect();
-    let lower: Vec<f64> = specs.iter().flatten().map(|p| p.lower).collect();
-    let upper: Vec<f64> = specs.iter().flatten().map(|p| p.upper).collect();
-    let x0: Vec<f64> = specs.iter().flatten().map(|p| p.initial).collect();
     let split = |x: &[f64]| -> Vec<(&dyn Effect, Vec<f64>)> {
         let mut at = 0;
         effects
@@ -97,32 +93,8 @@ pub fn calibrate(
         }
         r
     };
-    // angles: several starts
-    let angle_idx: Vec<usize> = specs
-        .iter()
-        .flatten()
-        .enumerate()
-        .filter(|(_, p)| p.angle_deg)
-        .map(|(i, _)| i)
-        .collect();
-    let starts: Vec<Vec<f64>> = if angle_idx.is_empty() {
-        vec![x0.clone()]
-    } else {
-        (0..8)
-            .map(|k| {
-                let mut x = x0.clone();
-                for &i in &angle_idx {
-                    x[i] = 45.0 * k as f64;
-                }
-                x
-            })
-            .collect()
-    };
-    let fit = starts
-        .iter()
-        .map(|s| least_squares(residuals, s, &lower, &upper))
-        .min_by(|a, b| a.sse.total_cmp(&b.sse))
-        .ok_or_else(|| Error::Optimizer("calibrate: no fit".into()))?;
+    let all: Vec<crate::effects::Param> = specs.iter().flatten().copied().collect();
+    let fit = crate::measure::fit::fit_params(residuals, &all);
     let mut params = fit.params.clone();
     let mut at0 = 0;
     for (e, s) in effects.iter().zip(&specs) {

@@ -21,7 +21,7 @@ use std::collections::BTreeMap;
 use serde::Serialize;
 
 use crate::effects::{Channel, Effect, REGISTRY};
-use crate::measure::fit::{least_squares, FitResult};
+use crate::measure::fit::FitResult;
 use crate::measure::trip::{nominal, Trip};
 use crate::vehicle::SimpleEv;
 
@@ -241,41 +241,7 @@ fn mean_abs_trip_error(
 
 /// Fits one effect alone, with several starts for angles.
 pub fn fit_effect(effect: &dyn Effect, residuals: &dyn Fn(&[f64]) -> Vec<f64>) -> FitResult {
-    let spec = effect.params();
-    let lower: Vec<f64> = spec.iter().map(|p| p.lower).collect();
-    let upper: Vec<f64> = spec.iter().map(|p| p.upper).collect();
-    let base: Vec<f64> = spec.iter().map(|p| p.initial).collect();
-    let angles: Vec<usize> = spec
-        .iter()
-        .enumerate()
-        .filter(|(_, p)| p.angle_deg)
-        .map(|(i, _)| i)
-        .collect();
-    let starts: Vec<Vec<f64>> = if angles.is_empty() {
-        vec![base]
-    } else {
-        (0..8)
-            .map(|k| {
-                let mut x = base.clone();
-                for &i in &angles {
-                    x[i] = 45.0 * k as f64;
-                }
-                x
-            })
-            .collect()
-    };
-    starts
-        .iter()
-        .map(|x0| least_squares(residuals, x0, &lower, &upper))
-        .min_by(|a, b| a.sse.total_cmp(&b.sse))
-        .unwrap_or_else(|| {
-            least_squares(
-                residuals,
-                &spec.iter().map(|p| p.initial).collect::<Vec<_>>(),
-                &lower,
-                &upper,
-            )
-        })
+    crate::measure::fit::fit_params(residuals, &effect.params())
 }
 
 /// Warnings about parameters the data do not determine.

@@ -120,6 +120,43 @@ where
     }
 }
 
+/// Fits parameters described by `params` (bounds and starting values). A fit with angle
+/// parameters starts from eight directions 45° apart (the residual is periodic in them and
+/// has local minima), and the best of those fits is returned.
+pub fn fit_params<F>(residuals: F, params: &[crate::effects::Param]) -> FitResult
+where
+    F: Fn(&[f64]) -> Vec<f64>,
+{
+    let lower: Vec<f64> = params.iter().map(|p| p.lower).collect();
+    let upper: Vec<f64> = params.iter().map(|p| p.upper).collect();
+    let base: Vec<f64> = params.iter().map(|p| p.initial).collect();
+    let has_angle = params.iter().any(|p| p.angle_deg);
+    let start = |k: usize| -> Vec<f64> {
+        params
+            .iter()
+            .zip(&base)
+            .map(|(p, &b)| if p.angle_deg { 45.0 * k as f64 } else { b })
+            .collect()
+    };
+    let first = least_squares(
+        &residuals,
+        &if has_angle { start(0) } else { base.clone() },
+        &lower,
+        &upper,
+    );
+    if !has_angle {
+        return first;
+    }
+    (1..8).fold(first, |best, k| {
+        let f = least_squares(&residuals, &start(k), &lower, &upper);
+        if f.sse < best.sse {
+            f
+        } else {
+            best
+        }
+    })
+}
+
 /// Standard deviations, correlation matrix and condition number from the Jacobian.
 fn uncertainty(jm: &DMatrix<f64>, sse: f64, n: usize) -> (Vec<f64>, Vec<Vec<f64>>, f64) {
     let k = jm.ncols();
