@@ -2,7 +2,9 @@
 
 pub mod cuesheet;
 pub mod measure;
+pub mod compare;
 pub mod optimize;
+pub mod optimum;
 pub mod pareto;
 pub mod presets_cmd;
 pub mod report;

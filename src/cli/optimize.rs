@@ -34,8 +34,20 @@ use serde::Serialize;
 /// Optimisation method.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
 pub enum Method {
+    /// The dynamic-programming optimum of the twin (the default): the least energy the
+    /// twin allows on the run, as a distance-indexed throttle plan.
+    Dp,
     /// Genetic algorithm over binary-coded pulses (the published method).
     Ga,
+    /// The convex speed planner (Clarabel), driven as pulse-and-glide.
+    Planner,
+    /// The planner's certified lower bound on the run energy.
+    Bound,
+    /// The GA seeded with the DP's and the planner's plans (`ga --seed-from dp --seed-from
+    /// planner`).
+    Hybrid,
+    /// Every method on the same run, in one table with the gap to the DP.
+    Compare,
 }
 
 /// Pulse start positions: in time or at track positions.
@@ -97,8 +109,8 @@ impl RunArgs {
 
 #[derive(Debug, Args)]
 pub struct OptimizeArgs {
-    /// Method (only `ga` for now).
-    #[arg(value_enum, default_value = "ga")]
+    /// Method: dp (the optimum), ga (the published method), planner, bound, hybrid, compare.
+    #[arg(value_enum, default_value = "dp")]
     pub method: Method,
     /// Vehicle file or preset (must have a motor model).
     #[arg(long, default_value = presets::DEFAULT_VEHICLE)]
@@ -124,6 +136,14 @@ pub struct OptimizeArgs {
     /// Output directory.
     #[arg(long, default_value = "out/optimize")]
     pub out: PathBuf,
+    /// GA (and hybrid): seed generation 0 with the DP's or the planner's plan, projected
+    /// onto the pulse encoding (repeat the flag for both; hybrid defaults to both).
+    #[arg(long, value_enum)]
+    pub seed_from: Vec<super::optimum::SeedFrom>,
+    #[command(flatten)]
+    pub race: super::optimum::RaceArgs,
+    #[command(flatten)]
+    pub grid: super::optimum::GridArgs,
     #[command(flatten)]
     pub run: RunArgs,
 }
@@ -132,6 +152,8 @@ pub struct OptimizeArgs {
 #[derive(Debug, Serialize)]
 pub struct OptimizeSummary {
     pub method: &'static str,
+    /// Genomes of generation 0 projected from other methods' plans (`--seed-from`).
+    pub seeds: Vec<super::optimum::SeedReport>,
     pub vehicle: String,
     pub track: String,
     pub index: &'static str,
@@ -319,14 +341,18 @@ pub(crate) fn report_interrupt(reason: TerminationReason, command: &str, out: &P
 }
 
 pub fn run(args: &OptimizeArgs, out: &mut dyn Write) -> Result<crate::Outcome> {
-    let Vehicle::SemCar(car) = super::load_vehicle(&args.vehicle)? else {
-        bail!("vehicle `{}` has no motor model: the optimiser needs a throttle-driven car (e.g. sem-uc)", args.vehicle);
-    };
-    let track = super::load_track(&args.track)?;
-    if track.time_limit_s().is_none() {
-        bail!("track `{}` has no time limit (time_limit_s or min_average_speed_kmh): the lap time is the GA's constraint", track.meta.name);
+    match args.method {
+        Method::Ga | Method::Hybrid => run_ga(args, out),
+        m => super::optimum::run(args, m, out),
     }
-    let reference = super::load_strategy(&args.reference)?;
+}
+
+/// `optimize ga` and `optimize hybrid`.
+fn run_ga(args: &OptimizeArgs, out: &mut dyn Write) -> Result<crate::Outcome> {
+    let prepared = super::optimum::prepare(args)?;
+    let car = Box::new(prepared.car.clone());
+    let track = prepared.track.clone();
+    let reference = prepared.reference.clone();
     let encoding = match args.index {
         IndexArg::Time => Encoding::time(args.max_pulses),
         IndexArg::Distance => Encoding::distance(args.max_pulses, args.distance_step_m),
@@ -334,9 +360,19 @@ pub fn run(args: &OptimizeArgs, out: &mut dyn Write) -> Result<crate::Outcome> {
     let lap = LapSettings {
         current_limit_a: args.current_limit_a,
         reference: ga::Reference::Strategy(reference.clone()),
+        lap_stop: prepared.opts.lap_stop,
         ..LapSettings::default()
     };
-    let problem = LapProblem::new((*car).clone(), track.clone(), encoding, &lap)?;
+    let problem = LapProblem::new((*car).clone(), track.clone(), encoding.clone(), &lap)?;
+    let mut from = args.seed_from.clone();
+    if args.method == Method::Hybrid && from.is_empty() {
+        from = vec![super::optimum::SeedFrom::Dp, super::optimum::SeedFrom::Planner];
+    }
+    let (seeded, seed_reports) = if from.is_empty() || args.run.resume {
+        (Vec::new(), Vec::new())
+    } else {
+        super::optimum::seeds(&prepared, &encoding, &from, &args.grid, args.run.quiet)?
+    };
     let settings = GaSettings {
         population_size: args.run.population.unwrap_or(100),
         seed: args.run.seed.unwrap_or(1),
@@ -348,7 +384,7 @@ pub fn run(args: &OptimizeArgs, out: &mut dyn Write) -> Result<crate::Outcome> {
     let (pool, threads) = thread_pool(args.run.threads)?;
     let result = journal.run(&pool, args.run.quiet, |observers| match resumed {
         Some(state) => ga::resume(&problem, state, &termination, observers),
-        None => ga::run(&problem, &settings, &termination, observers),
+        None => ga::run_from(&problem, &settings, &seeded, &termination, observers),
     })?;
     let interrupted = report_interrupt(result.reason, "optimize", &args.out);
     let best = result
@@ -359,8 +395,7 @@ pub fn run(args: &OptimizeArgs, out: &mut dyn Write) -> Result<crate::Outcome> {
     let vehicle = Vehicle::SemCar(car);
     let opts = SimOptions {
         record_trace: true,
-        current_limit_a: args.current_limit_a,
-        ..SimOptions::default()
+        ..prepared.opts.clone()
     };
     let (sum, trace) = simulate(&vehicle, &track, &best, &opts)?;
     let (ref_sum, ref_trace) = simulate(&vehicle, &track, &reference, &opts)?;
@@ -404,7 +439,8 @@ pub fn run(args: &OptimizeArgs, out: &mut dyn Write) -> Result<crate::Outcome> {
     )?;
     figure.write_svg(&staged.join("lap-comparison.svg"))?;
     figure.to_png(&staged.join("lap-comparison.png"))?;
-    let summary = make_summary(args, &sum, &ref_sum, &result, threads, files);
+    let mut summary = make_summary(args, &sum, &ref_sum, &result, threads, files);
+    summary.seeds = seed_reports;
     super::write_file(
         &staged.join("summary.json"),
         &serde_json::to_string_pretty(&summary)?,
@@ -461,7 +497,12 @@ fn make_summary(
     files: ResultFiles,
 ) -> OptimizeSummary {
     OptimizeSummary {
-        method: "ga",
+        method: if args.method == Method::Hybrid {
+            "hybrid"
+        } else {
+            "ga"
+        },
+        seeds: Vec::new(),
         vehicle: sum.vehicle.clone(),
         track: sum.track.clone(),
         index: match args.index {

@@ -28,6 +28,7 @@ pub mod metrics;
 pub mod nsga2;
 pub mod observer;
 pub mod planner;
+pub mod project;
 pub mod problem;
 pub mod sobol;
 pub mod sorting;

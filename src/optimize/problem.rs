@@ -228,6 +228,8 @@ pub struct LapSettings {
     pub reference: Reference,
     /// Integration step of the twin [s] (default [`DEFAULT_STEP_S`]).
     pub step_s: f64,
+    /// A stop once per lap (default none).
+    pub lap_stop: Option<crate::sim::LapStop>,
 }
 
 impl Default for LapSettings {
@@ -238,6 +240,7 @@ impl Default for LapSettings {
             gamma_distance: 100.0,
             reference: Reference::Preset(presets::DEFAULT_STRATEGY.into()),
             step_s: DEFAULT_STEP_S,
+            lap_stop: None,
         }
     }
 }
@@ -276,6 +279,7 @@ impl LapProblem {
             stop_at_time_limit: true,
             record_trace: false,
             current_limit_a: Some(current_limit_a),
+            lap_stop: settings.lap_stop,
             ..SimOptions::default()
         };
         let mut p = LapProblem {
