@@ -20,7 +20,7 @@ struct Cli {
 
 #[derive(Debug, Subcommand)]
 enum Command {
-    /// Optimise a throttle plan (default: the GA on the built-in car and track).
+    /// Optimise a throttle plan (default: the DP optimum on the built-in car and track).
     Optimize(cli::optimize::OptimizeArgs),
     /// Pareto front of several objectives by NSGA-II (default: lap energy against lap time).
     Pareto(cli::pareto::ParetoArgs),

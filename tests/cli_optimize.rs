@@ -26,6 +26,7 @@ fn optimized_plan_is_feasible_when_resimulated() {
     let out = ecotwin()
         .args([
             "optimize",
+            "ga",
             "--population",
             "24",
             "--generations",
@@ -88,7 +89,7 @@ fn optimized_plan_is_feasible_when_resimulated() {
 fn interrupt_keeps_the_best_and_resume_continues() {
     let dir = tempfile::tempdir().unwrap();
     let out_dir = dir.path().join("ga");
-    let out = common::interrupt_after_first_checkpoint("optimize", "40", &out_dir);
+    let out = common::interrupt_after_first_checkpoint("optimize ga", "40", &out_dir);
     assert_eq!(out.status.code(), Some(130), "Ctrl-C exits 130");
     let s: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert!(String::from_utf8_lossy(&out.stderr).contains("interrupted"));
@@ -105,7 +106,9 @@ fn interrupt_keeps_the_best_and_resume_continues() {
     // a conflicting seed or population is refused, naming the checkpoint's
     for (flag, value, saved) in [("--seed", "9", "1"), ("--population", "30", "40")] {
         let refused = ecotwin()
-            .args(["optimize", "--quiet", "--resume", flag, value, "--out"])
+            .args([
+                "optimize", "ga", "--quiet", "--resume", flag, value, "--out",
+            ])
             .arg(&out_dir)
             .output()
             .unwrap();
@@ -123,6 +126,7 @@ fn interrupt_keeps_the_best_and_resume_continues() {
         &ecotwin()
             .args([
                 "optimize",
+                "ga",
                 "--population",
                 "40",
                 "--quiet",
@@ -155,6 +159,7 @@ fn a_new_run_keeps_an_unfinished_checkpoint_as_bak() {
         ecotwin()
             .args([
                 "optimize",
+                "ga",
                 "--population",
                 "12",
                 "--generations",
@@ -203,6 +208,7 @@ fn generation_0_depends_on_the_seed() {
             &ecotwin()
                 .args([
                     "optimize",
+                    "ga",
                     "--population",
                     "8",
                     "--generations",
@@ -240,6 +246,7 @@ fn a_failed_write_leaves_no_partial_results() {
     let out = ecotwin()
         .args([
             "optimize",
+            "ga",
             "--population",
             "8",
             "--generations",

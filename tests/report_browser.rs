@@ -212,6 +212,7 @@ fn every_report_and_the_cue_card_load_cleanly_with_every_figure() {
         d,
         &[
             "optimize",
+            "ga",
             "--population",
             "16",
             "--generations",

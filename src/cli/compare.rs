@@ -74,7 +74,10 @@ fn ga_plan(
         ..GaSettings::default()
     };
     let termination = Termination {
-        max_generations: args.run.generations,
+        max_generations: args
+            .run
+            .generations
+            .unwrap_or(super::optimize::DEFAULT_GENERATIONS),
         ..Termination::default()
     };
     let r = ga::run_from(&problem, &settings, seeded, &termination, &mut [])?;
@@ -136,7 +139,10 @@ pub fn run(args: &OptimizeArgs, p: &Prepared, out: &mut dyn Write) -> Result<()>
     let mut runs = Vec::new();
     for (method, s, wall) in &plans {
         let (sum, trace) = p.resim(s);
-        lines.push(lap_line(&format!("{method} ({:.0} J)", sum.energy_j), &trace));
+        lines.push(lap_line(
+            &format!("{method} ({:.0} J)", sum.energy_j),
+            &trace,
+        ));
         rows.push(plan_row(method, &sum, &trace, *wall));
         runs.push((*method, s.clone()));
     }
@@ -175,7 +181,11 @@ pub fn run(args: &OptimizeArgs, p: &Prepared, out: &mut dyn Write) -> Result<()>
         )?;
     }
     writeln!(out, "  table:  {}", args.out.join("compare.csv").display())?;
-    writeln!(out, "  plot:   {}", args.out.join("lap-comparison.png").display())?;
+    writeln!(
+        out,
+        "  plot:   {}",
+        args.out.join("lap-comparison.png").display()
+    )?;
     Ok(())
 }
 
@@ -207,10 +217,16 @@ fn write(
         ));
     }
     super::write_file(&staged.join("compare.csv"), &csv)?;
-    super::write_file(&staged.join("summary.json"), &super::json("comparison", json)?)?;
+    super::write_file(
+        &staged.join("summary.json"),
+        &super::json("comparison", json)?,
+    )?;
     std::fs::create_dir_all(staged.join("strategies"))?;
     for (method, s) in runs {
-        super::write_file(&staged.join(format!("strategies/{method}.toml")), &s.to_toml()?)?;
+        super::write_file(
+            &staged.join(format!("strategies/{method}.toml")),
+            &s.to_toml()?,
+        )?;
     }
     let figure = ecotwin::plot::lap_comparison(
         lines,
@@ -237,10 +253,13 @@ fn write(
 fn print(p: &Prepared, rows: &[Row], out: &mut dyn Write) -> Result<()> {
     writeln!(
         out,
-        "every method on {} ({} lap(s), limit {:.1} s), each plan re-simulated by the twin",
+        "every method on {} ({}, {}), each plan re-simulated by the twin",
         p.track.meta.name,
-        p.track.meta.laps,
-        p.track.time_limit_s().unwrap_or(f64::NAN)
+        super::optimum::laps_text(p.track.meta.laps),
+        p.track
+            .time_limit_s()
+            .map(|t| format!("limit {t:.1} s"))
+            .unwrap_or_else(|| "no time limit".to_string())
     )?;
     writeln!(
         out,

@@ -57,15 +57,18 @@ pub enum IndexArg {
     Distance,
 }
 
+/// Generations of a GA or NSGA-II run when `--generations` is not given.
+pub(crate) const DEFAULT_GENERATIONS: usize = 200;
+
 /// The options every optimiser run shares (`optimize`, `pareto`).
 #[derive(Debug, Args)]
 pub struct RunArgs {
     /// Individuals per generation [default: 100; with --resume, the checkpoint's].
     #[arg(long)]
     pub population: Option<usize>,
-    /// Generations after the initial one.
-    #[arg(long, default_value_t = 200)]
-    pub generations: usize,
+    /// Generations after the initial one [default: 200].
+    #[arg(long)]
+    pub generations: Option<usize>,
     /// Stop after this many generations without improvement.
     #[arg(long)]
     pub stall_generations: Option<usize>,
@@ -95,10 +98,29 @@ pub struct RunArgs {
 }
 
 impl RunArgs {
+    /// The evolutionary-search flags given on the command line (their names), which a
+    /// method without a population (dp, planner, bound) refuses rather than ignores.
+    pub(crate) fn search_flags_given(&self) -> Vec<&'static str> {
+        let given = [
+            ("--population", self.population.is_some()),
+            ("--generations", self.generations.is_some()),
+            ("--stall-generations", self.stall_generations.is_some()),
+            ("--wall-time-s", self.wall_time_s.is_some()),
+            ("--seed", self.seed.is_some()),
+            ("--unscrambled-start", self.unscrambled_start),
+            ("--resume", self.resume),
+        ];
+        given.iter().filter(|g| g.1).map(|g| g.0).collect()
+    }
+
     /// Termination after `--generations`, `--stall-generations` or `--wall-time-s`, with
     /// the Ctrl-C flag.
     pub(crate) fn termination(&self) -> Termination {
-        termination(self.generations, self.stall_generations, self.wall_time_s)
+        termination(
+            self.generations.unwrap_or(DEFAULT_GENERATIONS),
+            self.stall_generations,
+            self.wall_time_s,
+        )
     }
 
     /// The journal in `out` and, with `--resume`, the state to continue.
@@ -366,7 +388,10 @@ fn run_ga(args: &OptimizeArgs, out: &mut dyn Write) -> Result<crate::Outcome> {
     let problem = LapProblem::new((*car).clone(), track.clone(), encoding.clone(), &lap)?;
     let mut from = args.seed_from.clone();
     if args.method == Method::Hybrid && from.is_empty() {
-        from = vec![super::optimum::SeedFrom::Dp, super::optimum::SeedFrom::Planner];
+        from = vec![
+            super::optimum::SeedFrom::Dp,
+            super::optimum::SeedFrom::Planner,
+        ];
     }
     let (seeded, seed_reports) = if from.is_empty() || args.run.resume {
         (Vec::new(), Vec::new())
@@ -386,7 +411,7 @@ fn run_ga(args: &OptimizeArgs, out: &mut dyn Write) -> Result<crate::Outcome> {
         Some(state) => ga::resume(&problem, state, &termination, observers),
         None => ga::run_from(&problem, &settings, &seeded, &termination, observers),
     })?;
-    let interrupted = report_interrupt(result.reason, "optimize", &args.out);
+    let interrupted = report_interrupt(result.reason, "optimize ga", &args.out);
     let best = result
         .best_strategy
         .clone()
@@ -557,7 +582,7 @@ fn print_table(s: &OptimizeSummary, out: &mut dyn Write) -> Result<()> {
     )?;
     writeln!(
         out,
-        "  peak current [A]                {:>11.2}   (limit {:.1})",
+        "  battery current [A]             {:>11.2}   (limit {:.1}, mean over the pulse window)",
         s.max_battery_current_a, s.current_limit_a
     )?;
     let limit = s

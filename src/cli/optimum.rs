@@ -6,7 +6,7 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-use anyhow::{bail, Result};
+use anyhow::{bail, Context, Result};
 use clap::{Args, ValueEnum};
 use ecotwin::io::staged::StagedDir;
 use ecotwin::optimize::dp::{optimize_run, DpEvent, DpResult, DpSettings, Plant};
@@ -88,7 +88,10 @@ pub fn prepare(args: &OptimizeArgs) -> Result<Prepared> {
             bail!("--laps {n}: expected 1 to 100 laps");
         }
         if n > 1 && !track.meta.closed_loop {
-            bail!("--laps {n}: track `{}` is not a closed loop", track.meta.name);
+            bail!(
+                "--laps {n}: track `{}` is not a closed loop",
+                track.meta.name
+            );
         }
         track.meta.laps = n;
     }
@@ -257,6 +260,9 @@ pub struct PlanSummary {
     pub reference_km_per_kwh: f64,
     pub improvement_pct: f64,
     pub energy_saving_pct: f64,
+    /// Whether the reference run is feasible (a one-lap reference over several laps, or
+    /// with stops, usually is not: its improvement is then no measure).
+    pub reference_feasible: bool,
     pub feasible: bool,
     pub violations: Vec<String>,
     pub max_battery_current_a: f64,
@@ -338,6 +344,7 @@ fn summary(
         reference_km_per_kwh: reference.km_per_kwh,
         improvement_pct: 100.0 * (sum.km_per_kwh / reference.km_per_kwh - 1.0),
         energy_saving_pct: 100.0 * (1.0 - sum.energy_j / reference.energy_j),
+        reference_feasible: reference.feasible,
         feasible: sum.feasible,
         violations: sum.violations.clone(),
         max_battery_current_a: sum.max_battery_current_a,
@@ -373,7 +380,10 @@ fn write_plan(
     )?;
     figure.write_svg(&staged.join("lap-comparison.svg"))?;
     figure.to_png(&staged.join("lap-comparison.png"))?;
-    super::write_file(&staged.join("summary.json"), &super::json("summary", summary)?)?;
+    super::write_file(
+        &staged.join("summary.json"),
+        &super::json("summary", summary)?,
+    )?;
     super::report::record_run(
         staged.path(),
         "optimize",
@@ -389,7 +399,15 @@ fn write_plan(
 
 /// `optimize dp|planner|bound|compare`.
 pub fn run(args: &OptimizeArgs, method: Method, out: &mut dyn Write) -> Result<crate::Outcome> {
+    refuse_search_flags(args, method)?;
     let p = prepare(args)?;
+    if let Some(threads) = args.run.threads {
+        // one command per process: the global pool serves the DP's stage sweep
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads.max(1))
+            .build_global()
+            .context("setting up the worker threads")?;
+    }
     match method {
         Method::Dp => dp(args, &p, out)?,
         Method::Planner => planner(args, &p, out)?,
@@ -398,6 +416,27 @@ pub fn run(args: &OptimizeArgs, method: Method, out: &mut dyn Write) -> Result<c
         Method::Ga | Method::Hybrid => unreachable!("the GA methods run in optimize.rs"),
     }
     Ok(crate::Outcome::Completed)
+}
+
+/// dp, planner and bound have no population: the GA's flags are refused, not ignored
+/// (compare passes them to its GA runs, but cannot resume).
+fn refuse_search_flags(args: &OptimizeArgs, method: Method) -> Result<()> {
+    let mut given = args.run.search_flags_given();
+    if !args.seed_from.is_empty() {
+        given.push("--seed-from");
+    }
+    if method == Method::Compare {
+        given.retain(|f| *f == "--resume" || *f == "--seed-from");
+    }
+    if given.is_empty() {
+        return Ok(());
+    }
+    let name = format!("{method:?}").to_lowercase();
+    anyhow::bail!(
+        "`optimize {name}` does not take {}: {} for the genetic algorithm (`optimize ga` or `optimize hybrid`)",
+        given.join(", "),
+        if given.len() == 1 { "it is" } else { "they are" }
+    )
 }
 
 fn dp(args: &OptimizeArgs, p: &Prepared, out: &mut dyn Write) -> Result<()> {
@@ -419,9 +458,21 @@ fn dp(args: &OptimizeArgs, p: &Prepared, out: &mut dyn Write) -> Result<()> {
         "table_bytes": r.table_bytes,
         "tabulate_s": r.tabulate_s,
     });
-    let s = summary("dp", p, &sum, &trace, &ref_sum, clock.elapsed().as_secs_f64(), details, &args.out);
+    let s = summary(
+        "dp",
+        p,
+        &sum,
+        &trace,
+        &ref_sum,
+        clock.elapsed().as_secs_f64(),
+        details,
+        &args.out,
+    );
     let lines = [
-        lap_line(&format!("reference ({:.0} J)", ref_sum.energy_j), &ref_trace),
+        lap_line(
+            &format!("reference ({:.0} J)", ref_sum.energy_j),
+            &ref_trace,
+        ),
         lap_line(&format!("DP optimum ({:.0} J)", sum.energy_j), &trace),
     ];
     write_plan(args, p, &r.strategy, &trace, &lines, &s)?;
@@ -461,7 +512,16 @@ fn planner(args: &OptimizeArgs, p: &Prepared, out: &mut dyn Write) -> Result<()>
         "speed_scale": pulse.speed_scale,
         "candidates": pulse.evaluations,
     });
-    let s = summary("planner", p, &sum, &trace, &ref_sum, clock.elapsed().as_secs_f64(), details, &args.out);
+    let s = summary(
+        "planner",
+        p,
+        &sum,
+        &trace,
+        &ref_sum,
+        clock.elapsed().as_secs_f64(),
+        details,
+        &args.out,
+    );
     let planned = (
         format!("planned speed (bound {:.0} J)", plan.bound_j),
         plan.distance_m.clone(),
@@ -469,7 +529,10 @@ fn planner(args: &OptimizeArgs, p: &Prepared, out: &mut dyn Write) -> Result<()>
         vec![0.0; plan.distance_m.len()],
     );
     let lines = [
-        lap_line(&format!("reference ({:.0} J)", ref_sum.energy_j), &ref_trace),
+        lap_line(
+            &format!("reference ({:.0} J)", ref_sum.energy_j),
+            &ref_trace,
+        ),
         planned,
         lap_line(&format!("pulse-and-glide ({:.0} J)", sum.energy_j), &trace),
     ];
@@ -511,9 +574,9 @@ fn bound(args: &OptimizeArgs, p: &Prepared, out: &mut dyn Write) -> Result<()> {
     }
     writeln!(
         out,
-        "lower bound on {} ({} lap(s)): {:.1} J, so at most {:.1} km/kWh (Clarabel {}, {} iterations, {:.3} s)",
+        "lower bound on {} ({}): {:.1} J, so at most {:.1} km/kWh (Clarabel {}, {} iterations, {:.3} s)",
         p.track.meta.name,
-        p.track.meta.laps,
+        laps_text(p.track.meta.laps),
         plan.bound_j,
         ecotwin::sim::km_per_kwh(p.track.run_distance_m(), plan.bound_j),
         plan.status,
@@ -523,12 +586,24 @@ fn bound(args: &OptimizeArgs, p: &Prepared, out: &mut dyn Write) -> Result<()> {
     Ok(())
 }
 
+/// "1 lap", "3 laps".
+pub fn laps_text(laps: u32) -> String {
+    if laps == 1 {
+        "1 lap".to_string()
+    } else {
+        format!("{laps} laps")
+    }
+}
+
 /// The common table of a plan.
 pub fn print_plan(s: &PlanSummary, out: &mut dyn Write) -> Result<()> {
     writeln!(
         out,
-        "{} on {} with {} ({} lap(s))",
-        s.method, s.track, s.vehicle, s.laps
+        "{} on {} with {} ({})",
+        s.method,
+        s.track,
+        s.vehicle,
+        laps_text(s.laps)
     )?;
     writeln!(out, "                      reference        plan")?;
     writeln!(
@@ -536,10 +611,15 @@ pub fn print_plan(s: &PlanSummary, out: &mut dyn Write) -> Result<()> {
         "  energy [J]        {:>11.1} {:>11.1}",
         s.reference_energy_j, s.energy_j
     )?;
+    let versus = if s.reference_feasible {
+        format!("({:+.1} %)", s.improvement_pct)
+    } else {
+        "(the reference is infeasible on this run: no improvement is claimed)".to_string()
+    };
     writeln!(
         out,
-        "  km/kWh            {:>11.1} {:>11.1}   ({:+.1} %)",
-        s.reference_km_per_kwh, s.km_per_kwh, s.improvement_pct
+        "  km/kWh            {:>11.1} {:>11.1}   {versus}",
+        s.reference_km_per_kwh, s.km_per_kwh
     )?;
     writeln!(
         out,
@@ -550,7 +630,11 @@ pub fn print_plan(s: &PlanSummary, out: &mut dyn Write) -> Result<()> {
         .time_limit_s
         .map(|t| format!("   (limit {t:.1})"))
         .unwrap_or_default();
-    writeln!(out, "  run time [s]                    {:>11.1}{limit}", s.time_s)?;
+    writeln!(
+        out,
+        "  run time [s]                    {:>11.1}{limit}",
+        s.time_s
+    )?;
     writeln!(out, "  pulses                          {:>11}", s.pulses)?;
     if s.lap_energy_j.len() > 1 {
         let laps: Vec<String> = s.lap_energy_j.iter().map(|e| format!("{e:.0}")).collect();
@@ -569,8 +653,16 @@ pub fn print_plan(s: &PlanSummary, out: &mut dyn Write) -> Result<()> {
 }
 
 fn print_files(dir: &Path, out: &mut dyn Write) -> Result<()> {
-    writeln!(out, "  strategy: {}", dir.join("best-strategy.toml").display())?;
+    writeln!(
+        out,
+        "  strategy: {}",
+        dir.join("best-strategy.toml").display()
+    )?;
     writeln!(out, "  trace:    {}", dir.join("best-trace.csv").display())?;
-    writeln!(out, "  plot:     {}", dir.join("lap-comparison.png").display())?;
+    writeln!(
+        out,
+        "  plot:     {}",
+        dir.join("lap-comparison.png").display()
+    )?;
     Ok(())
 }

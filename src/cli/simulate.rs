@@ -183,7 +183,12 @@ fn run_driven(
     out: &mut dyn Write,
 ) -> Result<()> {
     if let Some(dt) = args.step_s {
-        check_range("--step-s", dt, ecotwin::sim::MIN_STEP_S, ecotwin::sim::MAX_STEP_S)?;
+        check_range(
+            "--step-s",
+            dt,
+            ecotwin::sim::MIN_STEP_S,
+            ecotwin::sim::MAX_STEP_S,
+        )?;
     }
     if args.strategy.is_some() {
         anyhow::bail!("--strategy and --policy exclude each other: a policy drives a cycle or route, a strategy a track");
@@ -348,11 +353,34 @@ pub fn print_summary(s: &Summary, out: &mut dyn Write) -> Result<()> {
     } else {
         "no limit set".to_string()
     };
-    writeln!(
-        out,
-        "  peak battery      {:>10.2} A  ({limit})",
-        s.max_battery_current_a
-    )?;
+    match s.current_window_s {
+        Some(window_s) => {
+            writeln!(
+                out,
+                "  battery current   {:>10.2} A  (largest mean over {window_s:.0} s; {limit})",
+                s.max_battery_current_a
+            )?;
+            writeln!(
+                out,
+                "  peak battery      {:>10.2} A  (instantaneous, not judged)",
+                s.peak_battery_current_a
+            )?;
+            if let (Some(rms), Some(cont)) =
+                (s.max_rms_battery_current_a, s.continuous_current_limit_a)
+            {
+                writeln!(
+                    out,
+                    "  RMS current       {:>10.2} A  (continuous rating {cont:.1} A)",
+                    rms
+                )?;
+            }
+        }
+        None => writeln!(
+            out,
+            "  peak battery      {:>10.2} A  ({limit})",
+            s.max_battery_current_a
+        )?,
+    }
     writeln!(out, "  final SoC         {:>10.4}", s.final_soc)?;
     writeln!(
         out,

@@ -10,8 +10,8 @@ pub mod backward;
 pub mod driven;
 pub mod forward;
 pub mod ledger;
-pub mod rating;
 pub mod policy_problem;
+pub mod rating;
 pub mod trace;
 
 use std::collections::BTreeMap;

@@ -9,8 +9,8 @@ use std::time::{Duration, Instant};
 #[cfg(unix)]
 pub fn interrupt_after_first_checkpoint(command: &str, population: &str, out_dir: &Path) -> Output {
     let child = Command::new(env!("CARGO_BIN_EXE_ecotwin"))
+        .args(command.split_whitespace())
         .args([
-            command,
             "--population",
             population,
             "--generations",

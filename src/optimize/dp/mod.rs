@@ -211,11 +211,14 @@ pub fn optimize_run(
         settings.dv_mps,
         settings.max_speed_mps,
     );
-    let stops: Vec<(usize, crate::sim::LapStop)> = settings.lap_stop.map_or_else(Vec::new, |l| {
+    let stop_positions_m: Vec<(usize, f64)> = settings.lap_stop.map_or_else(Vec::new, |l| {
         l.positions(track.meta.lap_length_m, track.meta.laps)
             .into_iter()
-            .map(|s| ((s / grid.ds_m).round() as usize, l))
+            .map(|s| ((s / grid.ds_m).round() as usize, s))
             .collect()
+    });
+    let stops: Vec<(usize, crate::sim::LapStop)> = settings.lap_stop.map_or_else(Vec::new, |l| {
+        stop_positions_m.iter().map(|&(k, _)| (k, l)).collect()
     });
     let controls = settings.throttle_controls();
     let v0 = if track.meta.standing_start {
@@ -280,7 +283,7 @@ pub fn optimize_run(
         lap_stop: settings.lap_stop,
         ..SimOptions::default()
     };
-    let mut strategy = plan::path_strategy(&path, "dp-optimum");
+    let mut strategy = plan::path_strategy(&path, "dp-optimum", &stop_positions_m);
     let mut resim = plan::resimulate(car, track, &strategy, &opts);
     on_event(DpEvent::Resimulated {
         energy_j: resim.energy_j,
@@ -308,7 +311,7 @@ pub fn optimize_run(
             })?;
         path = p;
         value = val;
-        strategy = plan::path_strategy(&path, "dp-optimum");
+        strategy = plan::path_strategy(&path, "dp-optimum", &stop_positions_m);
         resim = plan::resimulate(car, track, &strategy, &opts);
         on_event(DpEvent::Resimulated {
             energy_j: resim.energy_j,

@@ -4,6 +4,11 @@
 //! changes it over ±1 cm around each stage boundary where it changes (a table's axis must
 //! increase strictly), so that `simulate --strategy` drives, position by position, the
 //! controls the DP chose. Runs of equal throttle (long coasts) need no points.
+//!
+//! A stop sits on the grid node nearest to it, up to Δs/2 from where the twin stops. The
+//! throttle change at a stop node is moved to the stop's true position, so that the car,
+//! started again from rest there, drives the DP's launch at once instead of the
+//! approach's coast (and stalling).
 
 use crate::sim::forward::simulate_plan;
 use crate::sim::{SimOptions, Summary};
@@ -16,12 +21,14 @@ use super::solve::Path;
 /// Half-width of the throttle change at a stage boundary [m].
 const EDGE_M: f64 = 0.01;
 
-/// The path's throttle as a distance-indexed table strategy named `name`.
-pub fn path_strategy(path: &Path, name: &str) -> Strategy {
+/// The path's throttle as a distance-indexed table strategy named `name`; `stops` are the
+/// (grid node, true position [m]) of the run's stops.
+pub fn path_strategy(path: &Path, name: &str, stops: &[(usize, f64)]) -> Strategy {
     let mut x: Vec<f64> = Vec::new();
     let mut h: Vec<f64> = Vec::new();
     let mut current: Option<f64> = None;
-    for st in &path.stages {
+    let edge = EDGE_M.min(0.25 * path_ds(path));
+    for (k, st) in path.stages.iter().enumerate() {
         let level = st.control.throttle();
         match current {
             None => {
@@ -29,10 +36,19 @@ pub fn path_strategy(path: &Path, name: &str) -> Strategy {
                 h.push(level);
             }
             Some(prev) if prev != level => {
-                let edge = EDGE_M.min(0.25 * path_ds(path));
-                x.push(st.s0_m - edge);
+                let at_stop = stops
+                    .iter()
+                    .find(|(node, _)| *node == k)
+                    .map(|&(_, s)| s)
+                    .filter(|&s| x.last().is_none_or(|&l| s - 2.0 * edge > l));
+                let (a, b) = match at_stop {
+                    // the launch holds from the stop itself
+                    Some(s) => (s - 2.0 * edge, s),
+                    None => (st.s0_m - edge, st.s0_m + edge),
+                };
+                x.push(a);
                 h.push(prev);
-                x.push(st.s0_m + edge);
+                x.push(b);
                 h.push(level);
             }
             _ => {}
