@@ -1,5 +1,5 @@
 //! One evaluation of the bus policy problem: `ebus-12m` on the WLTC class 3 low phase under
-//! a gentle and an aggressive policy (docs/benchmarks.md (e)). Target: well under 1–2 ms, so
+//! a gentle and an aggressive policy (docs/benchmarks.md (f)). Target: well under 1–2 ms, so
 //! that 10⁴ evaluations of an NSGA-II run take under 30 s on 2 cores.
 //!
 //! `cargo bench --bench bus_policy`

@@ -33,13 +33,34 @@ section_guide_errors() {
 }
 
 section_validation_fastsim() {
-    say "docs/validation.md §6 and docs/benchmarks.md (b), (e): FASTSim 3.1.0 on UDDS, like for like, and the CLI"
+    say "docs/validation.md §6 and docs/benchmarks.md (b), (b2): FASTSim 3.1.0 on UDDS, like for like, and the CLI"
     run bash benches/fastsim_udds.sh --reps 50 --cli 300
 }
 
 section_fuzzing() {
     say "docs/fuzzing.md: corpus replay"
     run cargo test --release --quiet --test fuzz_corpus
+}
+
+section_optimizers() {
+    say "docs/optimizers.md §1-4 and docs/benchmarks.md (g): the DP, compare on three laps, races, the GA tables"
+    local d
+    d="$(mktemp -d)"
+    for t in sem-london-2017 sem-london-2018; do
+        run "$E" optimize compare --quiet --track "$t" --out "$d/$t"
+    done
+    run "$E" optimize compare --quiet --track brooklands-like --reference reference-brooklands --out "$d/brooklands"
+    run "$E" optimize --quiet --laps 3 --out "$d/race3"
+    run "$E" optimize --quiet --laps 3 --lap-stop --stop-position-m 800 --stop-dwell-s 5 --out "$d/race3s"
+    for i in time distance; do
+        for s in 1 2 3; do
+            run "$E" optimize ga --quiet --index "$i" --seed "$s" --out "$d/ga" | sed -n 3,7p
+        done
+        run "$E" optimize ga --quiet --track brooklands-like --reference reference-brooklands --index "$i" --out "$d/ga" | sed -n 3,7p
+    done
+    run "$E" optimize ga --quiet --generations 1000 --out "$d/ga" | sed -n 3,4p
+    run bash benches/dp_grid.sh --finest
+    rm -rf "$d"
 }
 
 filter="${1:-}"
