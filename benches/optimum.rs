@@ -46,7 +46,10 @@ fn main() {
     for threads in [1, 2] {
         let runs: Vec<(f64, f64)> = (0..reps).map(|_| dp_run(threads)).collect();
         let energy = runs[0].1;
-        assert!(runs.iter().all(|r| r.1 == energy), "the DP must be deterministic");
+        assert!(
+            runs.iter().all(|r| r.1 == energy),
+            "the DP must be deterministic"
+        );
         let t = median(runs.iter().map(|r| r.0).collect());
         println!("dp_default_grid threads={threads}: median {t:.3} s over {reps} runs ({energy:.1} J re-simulated)");
         dp.push((t, energy));
@@ -92,6 +95,12 @@ fn main() {
         .expect("running optimize compare");
     let t = t0.elapsed().as_secs_f64();
     let _ = std::fs::remove_dir_all(&dir);
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-    println!("optimize compare end to end (default lap, default GA budgets): {t:.2} s (target < 30 s)");
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    println!(
+        "optimize compare end to end (default lap, default GA budgets): {t:.2} s (target < 30 s)"
+    );
 }

@@ -19,10 +19,13 @@ fn json(out: &std::process::Output) -> serde_json::Value {
     serde_json::from_slice(&out.stdout).unwrap()
 }
 
+/// A short NSGA-II run on the SEM car's lap.
 fn pareto(out_dir: &Path, extra: &[&str]) -> std::process::Output {
     ecotwin()
         .args([
             "pareto",
+            "--vehicle",
+            "sem-uc",
             "--population",
             "24",
             "--generations",
@@ -105,7 +108,16 @@ fn front_policies_resimulate_to_their_objectives() {
     assert_eq!(policies, front.len());
     // a resumed run with another seed is refused
     let refused = ecotwin()
-        .args(["pareto", "--quiet", "--resume", "--seed", "3", "--out"])
+        .args([
+            "pareto",
+            "--vehicle",
+            "sem-uc",
+            "--quiet",
+            "--resume",
+            "--seed",
+            "3",
+            "--out",
+        ])
         .arg(&out_dir)
         .output()
         .unwrap();
@@ -159,9 +171,17 @@ fn bad_objectives_and_vehicles_are_refused() {
     );
     let e = err(&["--objectives", "energy"]);
     assert!(e.contains("1 objectives: expected two or three"), "{e}");
-    let e = err(&["--vehicle", "compact-bev"]);
+    let o = ecotwin()
+        .args(["pareto", "--vehicle", "compact-bev", "--quiet", "--out"])
+        .arg(dir.path().join("y"))
+        .output()
+        .unwrap();
+    assert!(!o.status.success());
+    let e = String::from_utf8_lossy(&o.stderr).into_owned();
     assert!(
-        e.contains("throttle-driven cars (e.g. sem-uc) only so far"),
+        e.contains(
+            "problems for a PMSM bus (e.g. ebus-12m) and for throttle-driven cars (e.g. sem-uc)"
+        ),
         "{e}"
     );
 }
@@ -183,4 +203,80 @@ fn interrupt_writes_the_front_and_exits_130() {
     assert_eq!(s["termination"], "stopped");
     assert!(!s["front"].as_array().unwrap().is_empty());
     assert!(out_dir.join("front.csv").exists());
+}
+
+/// A bare `pareto` is the bus on WLTC class 3 low: every front point's policy file drives
+/// `simulate` to its capacity loss, SoC use and lateness, and the knee is set against the
+/// aggressive policy (which ages the battery more).
+#[test]
+fn the_bus_front_policies_resimulate_and_the_knee_is_set_against_the_aggressive_policy() {
+    let dir = tempfile::tempdir().unwrap();
+    let out_dir = dir.path().join("bus");
+    let s = json(
+        &ecotwin()
+            .args([
+                "pareto",
+                "--population",
+                "12",
+                "--generations",
+                "3",
+                "--quiet",
+                "--json",
+                "--out",
+            ])
+            .arg(&out_dir)
+            .output()
+            .unwrap(),
+    );
+    assert_eq!(s["vehicle"], "ebus-12m");
+    assert_eq!(s["track"], "wltc3-low");
+    assert_eq!(
+        s["objective_names"],
+        serde_json::json!(["q_loss_pct", "delta_soc", "lateness_s"])
+    );
+    let front = s["front"].as_array().unwrap();
+    assert!(!front.is_empty());
+    for p in front.iter().take(3) {
+        let policy = p["policy_file"].as_str().unwrap();
+        let sim = json(
+            &ecotwin()
+                .args([
+                    "simulate",
+                    "--vehicle",
+                    "ebus-12m",
+                    "--cycle",
+                    "wltc3-low",
+                    "--json",
+                    "--policy",
+                    policy,
+                ])
+                .output()
+                .unwrap(),
+        );
+        let o = &p["objectives"];
+        let q = sim["ageing"]["models"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|m| m["model"] == "suri-onori-2016")
+            .unwrap()["q_loss_pct"]
+            .as_f64()
+            .unwrap();
+        assert!((q - o["q_loss_pct"].as_f64().unwrap()).abs() < 1e-12, "{p}");
+        let dsoc = sim["delta_soc"].as_f64().unwrap();
+        assert!((dsoc - o["delta_soc"].as_f64().unwrap()).abs() < 1e-12);
+        let late = sim["tracking"]["lateness_max_s"].as_f64().unwrap();
+        assert!((late - o["lateness_s"].as_f64().unwrap()).abs() < 1e-9);
+    }
+    let v = &s["versus_aggressive"];
+    assert_eq!(v["aggressive"]["feasible"], true, "{v}");
+    let (qk, qa) = (
+        v["knee"]["q_loss_pct"].as_f64().unwrap(),
+        v["aggressive"]["q_loss_pct"].as_f64().unwrap(),
+    );
+    assert!(qk < qa, "{v}");
+    let red = v["q_loss_reduction_pct"].as_f64().unwrap();
+    assert!((red - 100.0 * (1.0 - qk / qa)).abs() < 1e-9);
+    assert!(v["life_extension_years"].as_f64().unwrap() > 0.0, "{v}");
+    assert!(out_dir.join("front.png").exists() && out_dir.join("knee.json").exists());
 }

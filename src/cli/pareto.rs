@@ -1,8 +1,11 @@
 //! `ecotwin pareto`: NSGA-II over a vehicle's decision variables, the Pareto front of its
 //! objectives, the knee point, plots and one policy file per front point.
 //!
-//! The vehicle picks the problem ([`problem_for`]): a throttle-driven car (`sem-uc`) gives
-//! the pulse-and-glide lap with objectives energy, lap time and peak battery current
+//! The vehicle picks the problem ([`problem_for`]): the bus (`ebus-12m`, the default) gives
+//! its driving policy on a cycle with objectives capacity loss, SoC used, lateness, the
+//! power gap or energy ([`ecotwin::optimize::bus_pareto`]), and the knee is set against the
+//! most aggressive policy; a throttle-driven car (`sem-uc`) gives the pulse-and-glide lap
+//! with objectives energy, lap time and peak battery current
 //! ([`ecotwin::optimize::lap_pareto`]). Another kind of vehicle plugs in as another arm of
 //! that match. Files and interruption follow `optimize`: the checkpoint and history are the
 //! journal in `--out`, the results are staged and moved into place together, Ctrl-C writes
@@ -13,13 +16,16 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{bail, Context, Result};
 use clap::Args;
+use ecotwin::driver::{Policy, Reference};
 use ecotwin::io::staged::StagedDir;
+use ecotwin::optimize::bus_pareto::{BusObjective, BusObjectives};
 use ecotwin::optimize::encoding::Encoding;
 use ecotwin::optimize::lap_pareto::{LapObjective, LapObjectives};
 use ecotwin::optimize::metrics::{knee, KNEE_METHOD};
 use ecotwin::optimize::nsga2::{self, MoIndividual, Nsga2Data, Nsga2Settings};
-use ecotwin::optimize::problem::MultiObjective;
+use ecotwin::optimize::problem::{Genes, MultiObjective};
 use ecotwin::plot::{pareto_front, ObjectiveAxis};
+use ecotwin::sim::policy_problem::{BusPolicyProblem, PolicyOutcome, ProblemSettings};
 use ecotwin::vehicle::{presets, Vehicle};
 use serde::Serialize;
 
@@ -27,17 +33,30 @@ use super::optimize::{
     finish, reason_name, report_interrupt, thread_pool, IndexArg, Journal, RunArgs,
 };
 
+/// The vehicle of a bare `pareto`: the bus, on the WLTC class 3 low phase.
+pub const DEFAULT_PARETO_VEHICLE: &str = "ebus-12m";
+
 #[derive(Debug, Args)]
 pub struct ParetoArgs {
-    /// Vehicle file or preset (a throttle-driven car: the pulse-and-glide lap).
-    #[arg(long, default_value = presets::DEFAULT_VEHICLE)]
+    /// Vehicle file or preset: a PMSM bus (its driving policy on a cycle) or a
+    /// throttle-driven car such as sem-uc (the pulse-and-glide lap).
+    #[arg(long, default_value = DEFAULT_PARETO_VEHICLE)]
     pub vehicle: String,
-    /// Track file or preset.
+    /// Track file or preset (throttle-driven car).
     #[arg(long, default_value = presets::DEFAULT_TRACK)]
     pub track: String,
-    /// Objectives, comma-separated, two or three of: energy, lap_time, peak_current.
-    #[arg(long, default_value = "energy,lap_time", value_delimiter = ',')]
-    pub objectives: Vec<String>,
+    /// Drive cycle, a CSV file or a built-in name (bus).
+    #[arg(long, default_value = ecotwin::driver::reference::DEFAULT_CYCLE)]
+    pub cycle: String,
+    /// Objectives, comma-separated, two or three. Bus: qloss, dsoc, schedule, power_gap,
+    /// energy [default: qloss,dsoc,schedule]. Car: energy, lap_time, peak_current
+    /// [default: energy,lap_time].
+    #[arg(long, value_delimiter = ',')]
+    pub objectives: Option<Vec<String>>,
+    /// Largest lateness at a stop that a bus policy may have [s] (default: none, lateness
+    /// is then only an objective).
+    #[arg(long)]
+    pub max_lateness_s: Option<f64>,
     /// Maximum number of pulses (lap problem).
     #[arg(long, default_value_t = 12)]
     pub max_pulses: usize,
@@ -60,15 +79,60 @@ struct ParetoProblem {
     axes: Vec<ObjectiveAxis>,
     vehicle: String,
     track: String,
+    /// The bus problem, to set the knee against the most aggressive policy.
+    bus: Option<BusPolicyProblem>,
 }
 
 /// The problem of `--vehicle`: one arm per kind of vehicle.
 fn problem_for(args: &ParetoArgs) -> Result<ParetoProblem> {
-    match super::load_vehicle(&args.vehicle)? {
+    let objectives = |default: &str| -> Vec<String> {
+        args.objectives
+            .clone()
+            .unwrap_or_else(|| default.split(',').map(str::to_string).collect())
+    };
+    let vehicle = super::load_vehicle(&args.vehicle)?;
+    match vehicle {
+        Vehicle::PmsmEv(_) => {
+            if let Some(t) = args.max_lateness_s {
+                ecotwin::error::check_range("pareto", "max_lateness_s", t, 0.0, 1e5)?;
+            }
+            let cycle = super::simulate::load_cycle(&args.cycle)?;
+            let reference = Reference::from_cycle(&cycle)?;
+            let settings = ProblemSettings {
+                max_lateness_s: args.max_lateness_s,
+                ..ProblemSettings::default()
+            };
+            let bus = BusPolicyProblem::new(&vehicle, reference, settings)?;
+            let objectives = objectives("qloss,dsoc,schedule")
+                .iter()
+                .map(|o| BusObjective::parse(o))
+                .collect::<ecotwin::Result<Vec<_>>>()?;
+            let axes = objectives
+                .iter()
+                .map(|o| match o {
+                    BusObjective::CapacityLoss => {
+                        ObjectiveAxis::new("capacity loss per trip", "10⁻³ %", 1e3)
+                    }
+                    BusObjective::DeltaSoc => ObjectiveAxis::new("SoC used", "%", 100.0),
+                    BusObjective::Schedule => ObjectiveAxis::new("lateness", "s", 1.0),
+                    BusObjective::PowerGap => {
+                        ObjectiveAxis::new("RMS power gap", "kW", 1e-3)
+                    }
+                    BusObjective::Energy => ObjectiveAxis::new("trip energy", "kWh", 1.0 / 3.6e6),
+                })
+                .collect();
+            let problem = BusObjectives::new(bus.clone(), objectives)?;
+            Ok(ParetoProblem {
+                problem: Box::new(problem),
+                axes,
+                vehicle: vehicle.name().to_string(),
+                track: cycle.name.clone(),
+                bus: Some(bus),
+            })
+        }
         Vehicle::SemCar(car) => {
             let track = super::load_track(&args.track)?;
-            let objectives = args
-                .objectives
+            let objectives = objectives("energy,lap_time")
                 .iter()
                 .map(|o| LapObjective::parse(o))
                 .collect::<ecotwin::Result<Vec<_>>>()?;
@@ -95,10 +159,11 @@ fn problem_for(args: &ParetoArgs) -> Result<ParetoProblem> {
                 axes,
                 vehicle,
                 track: track_name,
+                bus: None,
             })
         }
         other => bail!(
-            "vehicle `{}` ({}): the pareto command has a problem for throttle-driven cars (e.g. sem-uc) only so far",
+            "vehicle `{}` ({}): the pareto command has problems for a PMSM bus (e.g. ebus-12m) and for throttle-driven cars (e.g. sem-uc)",
             args.vehicle,
             other.name()
         ),
@@ -158,6 +223,67 @@ pub struct ParetoSummary {
     pub plot_file: PathBuf,
     pub history_file: PathBuf,
     pub checkpoint_file: PathBuf,
+    /// Bus: the knee's policy against the most aggressive one, on the same trip.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub versus_aggressive: Option<KneeVersus>,
+}
+
+/// One policy's trip, as the knee report shows it.
+#[derive(Debug, Serialize)]
+pub struct TripBrief {
+    pub policy: String,
+    pub q_loss_pct: f64,
+    pub service_life_years: f64,
+    pub kwh_per_km: f64,
+    pub delta_soc: f64,
+    pub lateness_s: f64,
+    pub feasible: bool,
+}
+
+impl TripBrief {
+    fn new(policy: &str, o: &PolicyOutcome) -> Self {
+        TripBrief {
+            policy: policy.to_string(),
+            q_loss_pct: o.q_loss_pct,
+            service_life_years: o.service_life_years,
+            kwh_per_km: o.kwh_per_km,
+            delta_soc: o.delta_soc,
+            lateness_s: o.lateness_s,
+            feasible: o.feasible,
+        }
+    }
+}
+
+/// The knee against the most aggressive policy (the `aggressive` preset: the pack's current,
+/// no ramp limit, 2.0 / 2.5 m/s², no coasting), as the study reports its gain.
+#[derive(Debug, Serialize)]
+pub struct KneeVersus {
+    pub knee: TripBrief,
+    pub aggressive: TripBrief,
+    /// 1 − Q_loss(knee)/Q_loss(aggressive) [%].
+    pub q_loss_reduction_pct: f64,
+    pub life_extension_years: f64,
+    pub life_extension_pct: f64,
+    /// Energy per km of the knee against the aggressive policy [%].
+    pub energy_cost_pct: f64,
+    /// Lateness of the knee minus the aggressive policy's [s].
+    pub lateness_cost_s: f64,
+}
+
+impl KneeVersus {
+    fn new(bus: &BusPolicyProblem, knee_x: &[f64]) -> Result<Self> {
+        let k = bus.evaluate(knee_x)?;
+        let a = bus.evaluate_policy(&Policy::builtin("aggressive")?);
+        Ok(KneeVersus {
+            q_loss_reduction_pct: 100.0 * (1.0 - k.q_loss_pct / a.q_loss_pct),
+            life_extension_years: k.service_life_years - a.service_life_years,
+            life_extension_pct: 100.0 * (k.service_life_years / a.service_life_years - 1.0),
+            energy_cost_pct: 100.0 * (k.kwh_per_km / a.kwh_per_km - 1.0),
+            lateness_cost_s: k.lateness_s - a.lateness_s,
+            knee: TripBrief::new("knee", &k),
+            aggressive: TripBrief::new("aggressive", &a),
+        })
+    }
 }
 
 fn front_point(
@@ -281,6 +407,10 @@ fn write_results(
     super::write_file(&staged.join("front.csv"), &front_csv(&points, &names))?;
     let knee_point = knee_index
         .map(|k| front_point(problem, &names, k, front[k], points[k].policy_file.clone()));
+    let versus_aggressive = match (&pp.bus, knee_index.map(|k| &front[k].genes)) {
+        (Some(bus), Some(Genes::Real(x))) => Some(KneeVersus::new(bus, x)?),
+        _ => None,
+    };
     let d = &result.state.data.settings;
     let summary = ParetoSummary {
         method: "nsga2",
@@ -301,6 +431,7 @@ fn write_results(
         plot_file: args.out.join("front.png"),
         history_file: journal.history_file,
         checkpoint_file: journal.checkpoint_file,
+        versus_aggressive,
     };
     super::write_file(
         &staged.join("knee.json"),
@@ -331,14 +462,33 @@ fn print_table(s: &ParetoSummary, out: &mut dyn Write) -> Result<()> {
         .map(|n| format!("{n:>16}"))
         .collect();
     writeln!(out, "  point {} feasible", header.join(""))?;
+    // decimals per column: four significant digits of the column's largest value, at least 2
+    let decimals: Vec<usize> = s
+        .objective_names
+        .iter()
+        .map(|n| {
+            let top = s
+                .front
+                .iter()
+                .filter_map(|p| p.objectives.get(n))
+                .filter(|v| v.is_finite())
+                .fold(0.0, |m: f64, v| m.max(v.abs()));
+            if top > 0.0 {
+                (3 - top.log10().floor() as i64).clamp(2, 12) as usize
+            } else {
+                2
+            }
+        })
+        .collect();
     let row = |p: &FrontPoint| {
         let v: Vec<String> = s
             .objective_names
             .iter()
-            .map(|n| {
+            .zip(&decimals)
+            .map(|(n, &d)| {
                 p.objectives
                     .get(n)
-                    .map_or_else(|| format!("{:>16}", "-"), |v| format!("{v:>16.2}"))
+                    .map_or_else(|| format!("{:>16}", "-"), |v| format!("{v:>16.d$}"))
             })
             .collect();
         format!(
@@ -357,6 +507,9 @@ fn print_table(s: &ParetoSummary, out: &mut dyn Write) -> Result<()> {
         }
     }
     writeln!(out, "  knee: {}", s.knee_method)?;
+    if let Some(v) = &s.versus_aggressive {
+        print_versus(v, out)?;
+    }
     writeln!(
         out,
         "  {} evaluations, {} generations, {:.2} s on {} threads ({})",
@@ -367,5 +520,53 @@ fn print_table(s: &ParetoSummary, out: &mut dyn Write) -> Result<()> {
     if let Some(dir) = s.front_file.parent() {
         writeln!(out, "  policies: {}", dir.join("policies").display())?;
     }
+    Ok(())
+}
+
+/// The knee against the most aggressive policy, as the study states its 25 %.
+fn print_versus(v: &KneeVersus, out: &mut dyn Write) -> Result<()> {
+    writeln!(
+        out,
+        "  knee against the aggressive policy, same trip:   knee   aggressive"
+    )?;
+    let rows = [
+        (
+            "capacity loss per trip [%]",
+            v.knee.q_loss_pct,
+            v.aggressive.q_loss_pct,
+            5,
+        ),
+        (
+            "service life [years]",
+            v.knee.service_life_years,
+            v.aggressive.service_life_years,
+            2,
+        ),
+        (
+            "energy [kWh/km]",
+            v.knee.kwh_per_km,
+            v.aggressive.kwh_per_km,
+            3,
+        ),
+        (
+            "lateness [s]",
+            v.knee.lateness_s,
+            v.aggressive.lateness_s,
+            1,
+        ),
+    ];
+    for (name, k, a, p) in rows {
+        writeln!(out, "    {name:<28} {k:>15.p$} {a:>12.p$}")?;
+    }
+    writeln!(
+        out,
+        "    capacity loss {:.1} % lower, life {:+.2} years ({:+.1} %), energy {:+.1} %, lateness {:+.1} s{}",
+        v.q_loss_reduction_pct,
+        v.life_extension_years,
+        v.life_extension_pct,
+        v.energy_cost_pct,
+        v.lateness_cost_s,
+        if v.aggressive.feasible { "" } else { " (the aggressive policy is infeasible on this trip)" }
+    )?;
     Ok(())
 }

@@ -168,7 +168,7 @@ pub fn check_range(flag: &str, value: f64, lo: f64, hi: f64) -> Result<()> {
 }
 
 /// A `--cycle` argument: a file when it names one, else a built-in cycle.
-fn load_cycle(arg: &str) -> Result<SpeedTrace> {
+pub(crate) fn load_cycle(arg: &str) -> Result<SpeedTrace> {
     if super::is_file_arg(arg) {
         Ok(SpeedTrace::from_csv(std::path::Path::new(arg))?)
     } else {

@@ -18,6 +18,7 @@
 //! - [`encoding`]: the plans as bit strings.
 //! - [`observer`]: progress bar, history CSV and checkpoints of a run.
 
+pub mod bus_pareto;
 pub mod dp;
 pub mod encoding;
 pub mod executor;
