@@ -441,6 +441,12 @@ fn write_results(
         &staged.join("summary.json"),
         &serde_json::to_string_pretty(&summary)?,
     )?;
+    let inputs: Vec<(&str, &str)> = if pp.bus.is_some() {
+        vec![("vehicle", &args.vehicle), ("cycle", &args.cycle)]
+    } else {
+        vec![("vehicle", &args.vehicle), ("track", &args.track)]
+    };
+    super::report::record_run(staged.path(), "pareto", &inputs)?;
     staged
         .commit()
         .context("moving the results into place (none was written)")?;

@@ -267,19 +267,42 @@ pub(crate) fn json_html(v: &Value, depth: usize) -> String {
     out
 }
 
+/// An object with each member that is itself an object of scalars spread into columns
+/// named `member.key` (a front point's `variables` and `objectives`, one column each).
+fn flattened(o: &serde_json::Map<String, Value>) -> serde_json::Map<String, Value> {
+    let mut out = serde_json::Map::new();
+    for (k, v) in o {
+        match v {
+            Value::Object(inner) if !inner.is_empty() && inner.values().all(is_scalar) => {
+                for (ik, iv) in inner {
+                    out.insert(format!("{k}.{ik}"), iv.clone());
+                }
+            }
+            other => {
+                out.insert(k.clone(), other.clone());
+            }
+        }
+    }
+    out
+}
+
 fn objects_table(a: &[Value]) -> String {
+    let flat: Vec<serde_json::Map<String, Value>> = a
+        .iter()
+        .filter_map(Value::as_object)
+        .map(flattened)
+        .collect();
     let mut columns: Vec<String> = Vec::new();
-    for o in a.iter().filter_map(Value::as_object) {
+    for o in &flat {
         for k in o.keys() {
             if !columns.contains(k) {
                 columns.push(k.clone());
             }
         }
     }
-    let rows: Vec<Vec<Cell>> = a
+    let rows: Vec<Vec<Cell>> = flat
         .iter()
         .take(MAX_ROWS)
-        .filter_map(Value::as_object)
         .map(|o| {
             columns
                 .iter()
