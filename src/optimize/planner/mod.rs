@@ -117,3 +117,89 @@ pub fn plan_speed(plant: Plant, track: &Track, settings: &PlannerSettings) -> Re
     plan.wall_s = clock.elapsed().as_secs_f64();
     Ok(plan)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::vehicle::body::GRAVITY_MPS2;
+    use crate::vehicle::SimpleEv;
+
+    fn flat_ev() -> SimpleEv {
+        SimpleEv {
+            name: "flat-ev".into(),
+            kind: None,
+            description: String::new(),
+            mass_kg: 1500.0,
+            rotating_mass_factor: 0.03,
+            cda_m2: 0.6,
+            crr: 0.01,
+            drive_efficiency: 0.85,
+            regen_efficiency: 0.6,
+            aux_power_w: 0.0,
+            battery_ocv_v: 360.0,
+            battery_resistance_ohm: 0.1,
+            battery_capacity_ah: 100.0,
+            air_density_kg_m3: 1.2,
+            initial_soc: 0.9,
+            effects: Vec::new(),
+        }
+    }
+
+    /// A simple EV's loss is convex (constant efficiency, v² drag on a flat road): pulse and
+    /// glide cannot beat steady driving, and the planner's plan is steady. With the end
+    /// speed free, the optimum is the classic one: reach the cruise speed at once, cruise
+    /// with the traction equal to the road load, and coast the last part, spending the
+    /// kinetic energy at the end; its energy is below the steady run's
+    /// (m·g·C_rr + ½·ρ·C_dA·v²)·L/η at L/T and above that less the initial kinetic energy.
+    #[test]
+    fn a_convex_loss_vehicle_gets_a_steady_plan() {
+        let ev = flat_ev();
+        let mut track = Track::flat("flat", 1000.0);
+        track.meta.standing_start = false;
+        let settings = PlannerSettings {
+            ds_m: 2.0,
+            time_limit_s: Some(100.0),
+            initial_speed_mps: 10.0,
+        };
+        let plan = plan_speed(Plant::Simple(&ev), &track, &settings).unwrap();
+        // the interior-point solution meets the time cone to Clarabel's tolerance; the last
+        // stage ends near rest, where that tolerance is a few ms of trapezoidal time
+        assert!(plan.time_s <= 100.0 * (1.0 + 1e-4), "{} s", plan.time_s);
+        // cruise over 100–500 m: one speed, traction = road load
+        let cruise: Vec<(f64, f64, f64)> = (0..plan.force_n.len())
+            .filter(|&k| plan.distance_m[k] >= 100.0 && plan.distance_m[k + 1] <= 500.0)
+            .map(|k| (plan.speed_mps[k], plan.speed_mps[k + 1], plan.force_n[k]))
+            .collect();
+        let v_c = cruise[0].0;
+        for &(v0, v1, f) in &cruise {
+            assert!((v0 / v_c - 1.0).abs() < 1e-3 && (v1 / v_c - 1.0).abs() < 1e-3);
+            // the stage's dynamics row, tight in a cruise: inertia + rolling + aero on b̄
+            let m_eff = ev.mass_kg * (1.0 + ev.rotating_mass_factor);
+            let need = m_eff * (v1 * v1 - v0 * v0) / (2.0 * 2.0)
+                + ev.mass_kg * GRAVITY_MPS2 * ev.crr
+                + 0.5 * 1.2 * ev.cda_m2 * 0.5 * (v0 * v0 + v1 * v1);
+            assert!(
+                (f / need - 1.0).abs() < 1e-4,
+                "{f} N against the road load {need} N"
+            );
+        }
+        // after the cruise, no traction again: no pulse
+        let coast_k = plan.force_n.iter().position(|f| *f < 1.0).unwrap();
+        assert!(plan.force_n[coast_k..].iter().all(|f| *f < 1.0));
+        assert!(plan.speed_mps[coast_k..]
+            .windows(2)
+            .all(|w| w[1] <= w[0] + 1e-9));
+        let steady = model::simple_ev_steady_energy_j(&ev, 1000.0, 10.0);
+        let kinetic_j = 0.5 * ev.mass_kg * (1.0 + ev.rotating_mass_factor) * 100.0;
+        assert!(
+            plan.bound_j <= steady * (1.0 + 1e-6),
+            "{} > {steady}",
+            plan.bound_j
+        );
+        assert!(
+            plan.bound_j >= steady - kinetic_j / ev.drive_efficiency,
+            "{} far below {steady}",
+            plan.bound_j
+        );
+    }
+}
