@@ -134,3 +134,68 @@ fn a_two_lap_race_with_a_stop_per_lap() {
         .collect();
     assert!((e[0] / e[1] - 1.0).abs() < 0.02, "{e:?}");
 }
+
+/// A race with a stop in mid-lap (not on a grid node, not on the line): the bound with the
+/// stops is below the DP, and the DP at or below the planner's feasible pulse plan; the
+/// bound with stops is above the bound without (the stops cost energy).
+#[test]
+fn bound_below_dp_below_planner_with_mid_lap_stops() {
+    let car = presets::sem_car();
+    let mut track = presets::track("sem-london-2018").unwrap();
+    track.meta.laps = 2;
+    let stop = LapStop {
+        position_m: 333.3,
+        dwell_s: 4.0,
+        ..LapStop::default()
+    };
+    let dp = optimize_run(
+        &car,
+        &track,
+        &DpSettings {
+            lap_stop: Some(stop),
+            ..DpSettings::default()
+        },
+        &mut |_| {},
+    )
+    .unwrap();
+    assert!(dp.resim.feasible, "{:?}", dp.resim.violations);
+    let bound = |lap_stop| {
+        plan_speed(
+            Plant::Sem(&car),
+            &track,
+            &PlannerSettings {
+                lap_stop,
+                ..PlannerSettings::default()
+            },
+        )
+        .unwrap()
+    };
+    let with = bound(Some(stop));
+    let without = bound(None);
+    assert!(
+        with.bound_j <= dp.resim.energy_j,
+        "{} > {}",
+        with.bound_j,
+        dp.resim.energy_j
+    );
+    assert!(with.bound_j <= dp.path.energy_j);
+    assert!(
+        with.bound_j > without.bound_j,
+        "{} <= {}",
+        with.bound_j,
+        without.bound_j
+    );
+    let opts = SimOptions {
+        lap_stop: Some(stop),
+        ..SimOptions::default()
+    };
+    let pulse = pulse_plan(&car, &track, &with, &PulseSettings::default(), &opts).unwrap();
+    assert!(pulse.resim.feasible, "{:?}", pulse.resim.violations);
+    assert!(
+        pulse.resim.energy_j >= dp.resim.energy_j && pulse.resim.energy_j >= dp.path.energy_j,
+        "the DP ({} J, re-simulated {} J) is above the planner's plan ({} J)",
+        dp.path.energy_j,
+        dp.resim.energy_j,
+        pulse.resim.energy_j
+    );
+}

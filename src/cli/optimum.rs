@@ -192,6 +192,7 @@ pub fn run_dp(p: &Prepared, settings: &DpSettings, quiet: bool) -> Result<DpResu
 pub fn run_planner(p: &Prepared) -> Result<(SpeedPlan, PulsePlan)> {
     let settings = PlannerSettings {
         initial_speed_mps: p.opts.initial_speed_mps,
+        lap_stop: p.opts.lap_stop,
         ..PlannerSettings::default()
     };
     let plan = plan_speed(Plant::Sem(&p.car), &p.track, &settings)?;
@@ -553,6 +554,7 @@ fn planner(args: &OptimizeArgs, p: &Prepared, out: &mut dyn Write) -> Result<()>
 fn bound(args: &OptimizeArgs, p: &Prepared, out: &mut dyn Write) -> Result<()> {
     let settings = PlannerSettings {
         initial_speed_mps: p.opts.initial_speed_mps,
+        lap_stop: p.opts.lap_stop,
         ..PlannerSettings::default()
     };
     let plan = plan_speed(Plant::Sem(&p.car), &p.track, &settings)?;

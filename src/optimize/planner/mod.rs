@@ -74,6 +74,8 @@ pub struct PlannerSettings {
     pub time_limit_s: Option<f64>,
     /// Initial speed [m/s] when the track has no standing start (default 0).
     pub initial_speed_mps: f64,
+    /// A stop once per lap (default none): the bound and the plan stop there.
+    pub lap_stop: Option<crate::sim::LapStop>,
 }
 
 impl Default for PlannerSettings {
@@ -82,6 +84,7 @@ impl Default for PlannerSettings {
             ds_m: 2.0,
             time_limit_s: None,
             initial_speed_mps: 0.0,
+            lap_stop: None,
         }
     }
 }
@@ -113,7 +116,14 @@ pub fn plan_speed(plant: Plant, track: &Track, settings: &PlannerSettings) -> Re
         settings.initial_speed_mps
     };
     let time_limit = settings.time_limit_s.or_else(|| track.time_limit_s());
-    let mut plan = model::solve(plant, track, settings.ds_m, v0, time_limit)?;
+    let mut plan = model::solve(
+        plant,
+        track,
+        settings.ds_m,
+        v0,
+        time_limit,
+        settings.lap_stop,
+    )?;
     plan.wall_s = clock.elapsed().as_secs_f64();
     Ok(plan)
 }
@@ -160,6 +170,7 @@ mod tests {
             ds_m: 2.0,
             time_limit_s: Some(100.0),
             initial_speed_mps: 10.0,
+            lap_stop: None,
         };
         let plan = plan_speed(Plant::Simple(&ev), &track, &settings).unwrap();
         // the interior-point solution meets the time cone to Clarabel's tolerance; the last

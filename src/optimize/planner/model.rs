@@ -83,13 +83,21 @@ struct Vars {
     d: Vec<usize>,
 }
 
-/// Builds and solves the conic program of a run from speed `v0` within `time_limit`.
+/// Builds and solves the conic program of a run from speed `v0` within `time_limit`, with
+/// the stops of `lap_stop` in every lap.
+///
+/// **Stops.** A stop at node j (the node nearest to it) splits the node: the stage before
+/// arrives at b_j, free (the brake takes the rest, at no energy cost in the bound), and the
+/// stage after leaves from rest, with b = c = w = 0 at its start. The stop adds its dwell
+/// and the braking time c_j/(2·a_b) to the run time: c_j ≤ v_j makes that at most the
+/// twin's v_j/(2·a_b) ([`crate::sim::LapStop::time_cost_s`]), so the bound stays a bound.
 pub fn solve(
     plant: Plant,
     track: &Track,
     ds_target_m: f64,
     v0: f64,
     time_limit: Option<f64>,
+    lap_stop: Option<crate::sim::LapStop>,
 ) -> Result<SpeedPlan> {
     let length = track.run_distance_m();
     let stages = ((length / ds_target_m).round() as usize).max(1);
@@ -127,6 +135,31 @@ pub fn solve(
     // start
     p.eq_zero(Affine::var(vars.b[0], 1.0).plus_constant(-v0 * v0));
     let mut time = Affine::default();
+    // stops: the node each is on, and the variables its departing stage starts from
+    let stop_nodes: Vec<usize> = lap_stop.map_or_else(Vec::new, |l| {
+        l.positions(track.meta.lap_length_m, track.meta.laps)
+            .into_iter()
+            .map(|s| (s / ds).round() as usize)
+            .filter(|&j| j < stages)
+            .collect()
+    });
+    let mut start = Starts {
+        b: vars.b[..stages].to_vec(),
+        c: vars.c[..stages].to_vec(),
+        w: vars.w[..stages].to_vec(),
+    };
+    if let Some(stop) = lap_stop {
+        for &j in &stop_nodes {
+            let (b, c, w) = (p.var(), p.var(), p.var());
+            for x in [b, c, w] {
+                p.eq_zero(Affine::var(x, 1.0));
+            }
+            (start.b[j], start.c[j], start.w[j]) = (b, c, w);
+            time = time
+                .plus(vars.c[j], 1.0 / (2.0 * stop.decel_mps2))
+                .plus_constant(stop.dwell_s);
+        }
+    }
     for k in 0..=stages {
         // c_k ≥ 0, c_k² ≤ b_k, b_k² ≤ w_k
         p.le_zero(Affine::var(vars.c[k], -1.0));
@@ -159,8 +192,8 @@ pub fn solve(
         };
         // m·(b1 − b0)/(2Δs) + R_k − F_k ≤ 0
         let dyn_row = Affine::var(vars.b[k + 1], mass / (2.0 * ds) + 0.5 * aero_coef)
-            .plus(vars.b[k], -mass / (2.0 * ds) + 0.5 * aero_coef)
-            .plus(vars.w[k], 0.5 * corner(a.curvature_1pm))
+            .plus(start.b[k], -mass / (2.0 * ds) + 0.5 * aero_coef)
+            .plus(start.w[k], 0.5 * corner(a.curvature_1pm))
             .plus(vars.w[k + 1], 0.5 * corner(z.curvature_1pm))
             .plus(vars.f[k], -1.0)
             .plus_constant(grade + rolling);
@@ -169,10 +202,10 @@ pub fn solve(
         p.rotated(
             Affine::constant(1.0),
             Affine::var(vars.d[k], 1.0),
-            Affine::var(vars.c[k], 1.0).plus(vars.c[k + 1], 1.0),
+            Affine::var(start.c[k], 1.0).plus(vars.c[k + 1], 1.0),
         );
         time = time.plus(vars.d[k], 2.0 * ds);
-        stage_energy(&mut p, &bound, &vars, k, ds);
+        stage_energy(&mut p, &bound, &vars, start.c[k], k, ds);
     }
     if let Some(t) = time_limit {
         p.le_zero(time.plus_constant(-t));
@@ -184,16 +217,29 @@ pub fn solve(
     }
     let sol = p.solve()?;
     let speed_mps: Vec<f64> = vars.b.iter().map(|&j| sol.x[j].max(0.0).sqrt()).collect();
+    // the trapezoidal time of the profile, a stop's stage leaving from rest, and the stops
+    let stop_time_s: f64 = lap_stop.map_or(0.0, |l| {
+        stop_nodes
+            .iter()
+            .map(|&j| l.time_cost_s(speed_mps[j]))
+            .sum()
+    });
     let time_s = (0..stages)
         .map(|k| {
-            let v = speed_mps[k] + speed_mps[k + 1];
+            let v0 = if stop_nodes.contains(&k) {
+                0.0
+            } else {
+                speed_mps[k]
+            };
+            let v = v0 + speed_mps[k + 1];
             if v > 0.0 {
                 2.0 * ds / v
             } else {
                 f64::INFINITY
             }
         })
-        .sum();
+        .sum::<f64>()
+        + stop_time_s;
     if !sol.objective.is_finite() {
         return Err(Error::Optimizer("planner: the bound is not finite".into()));
     }
@@ -216,8 +262,15 @@ enum Bound<'a> {
     Simple(&'a SimpleEv),
 }
 
-/// The energy terms and force limits of stage `k`.
-fn stage_energy(p: &mut Conic, bound: &Bound, v: &Vars, k: usize, ds: f64) {
+/// The variables a stage starts from (the node's own, or a stop's departure from rest).
+struct Starts {
+    b: Vec<usize>,
+    c: Vec<usize>,
+    w: Vec<usize>,
+}
+
+/// The energy terms and force limits of stage `k`, which starts from speed variable `c0`.
+fn stage_energy(p: &mut Conic, bound: &Bound, v: &Vars, c0: usize, k: usize, ds: f64) {
     let f = v.f[k];
     match bound {
         Bound::Sem(m) => {
@@ -226,7 +279,7 @@ fn stage_energy(p: &mut Conic, bound: &Bound, v: &Vars, k: usize, ds: f64) {
             p.le_zero(Affine::var(f, 1.0).plus_constant(-m.force_cap_n));
             p.le_zero(
                 Affine::var(f, 1.0)
-                    .plus(v.c[k], m.line_f1_n_s_per_m)
+                    .plus(c0, m.line_f1_n_s_per_m)
                     .plus_constant(-m.line_f0_n),
             );
             // q·(c_k + c_k+1) ≥ F²
@@ -234,7 +287,7 @@ fn stage_energy(p: &mut Conic, bound: &Bound, v: &Vars, k: usize, ds: f64) {
             p.rotated(
                 Affine::var(f, 1.0),
                 Affine::var(q, 1.0),
-                Affine::var(v.c[k], 1.0).plus(v.c[k + 1], 1.0),
+                Affine::var(c0, 1.0).plus(v.c[k + 1], 1.0),
             );
             let eta = m.controller_efficiency;
             let per_f =

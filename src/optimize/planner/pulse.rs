@@ -93,6 +93,15 @@ fn throttle_for_current(car: &SemCar, current_a: f64, top: f64) -> Vec<f64> {
         .collect()
 }
 
+/// How the band controller's run is stepped: its step [m], the start speed [m/s] and the
+/// positions of the stops [m].
+#[derive(Clone, Copy)]
+struct BandRun<'a> {
+    step_m: f64,
+    v0: f64,
+    stops_m: &'a [f64],
+}
+
 /// The band controller's throttle along the run, one value per step.
 fn band_throttle(
     car: &SemCar,
@@ -100,9 +109,13 @@ fn band_throttle(
     plan: &SpeedPlan,
     h_of_v: &[f64],
     (band, scale): (f64, f64),
-    step_m: f64,
-    v0: f64,
+    run: &BandRun,
 ) -> Option<Vec<(f64, f64)>> {
+    let BandRun {
+        step_m,
+        v0,
+        stops_m,
+    } = *run;
     let plant = Plant::Sem(car);
     let length = track.run_distance_m();
     let n = (length / step_m).ceil() as usize;
@@ -110,9 +123,24 @@ fn band_throttle(
     let mut v = v0;
     let mut b: BatteryState = plant.initial_battery();
     let mut driving = true;
-    let mut out = Vec::with_capacity(n);
+    let mut out: Vec<(f64, f64)> = Vec::with_capacity(n);
+    let mut next_stop = 0;
     for k in 0..n {
-        let s = k as f64 * ds;
+        let mut s = k as f64 * ds;
+        if next_stop < stops_m.len() && stops_m[next_stop] <= s + 1e-9 {
+            // the car stops here, as the forward twin does, and leaves from rest: the launch
+            // is put at the stop itself, so that the twin, at rest there, drives it
+            v = 0.0;
+            driving = true;
+            // (a step that began within 4 cm before the stop is moved back, so that the
+            // table's switches stay 2 cm apart)
+            let at = stops_m[next_stop] - 0.01;
+            if let Some(last) = out.last_mut() {
+                last.0 = last.0.min(at - 0.04);
+            }
+            s = at;
+            next_stop += 1;
+        }
         let target = scale * interp_clamped(&plan.distance_m, &plan.speed_mps, s);
         if driving && v > target + band {
             driving = false;
@@ -126,9 +154,10 @@ fn band_throttle(
             Control::Coast
         };
         // a throttle that cannot drive at this speed coasts instead
+        let s_step = k as f64 * ds;
         let st = plant
-            .step(track, s, ds, v, u, b, f64::INFINITY)
-            .or_else(|| plant.step(track, s, ds, v, Control::Coast, b, f64::INFINITY))?;
+            .step(track, s_step, ds, v, u, b, f64::INFINITY)
+            .or_else(|| plant.step(track, s_step, ds, v, Control::Coast, b, f64::INFINITY))?;
         let h = if st.energy_j > 0.0 { level } else { 0.0 };
         out.push((s, h));
         v = st.v1_mps;
@@ -195,6 +224,9 @@ fn best_for(
     let limit = track.time_limit_s();
     let top = plan.speed_mps.iter().copied().fold(0.0, f64::max) * 1.5 + 2.0;
     let h_of_v = throttle_for_current(car, current_a, top);
+    let stops_m = opts.lap_stop.map_or_else(Vec::new, |l| {
+        l.positions(track.meta.lap_length_m, track.meta.laps)
+    });
     let run = |scale: f64| -> Option<(Strategy, Summary, usize)> {
         let steps = band_throttle(
             car,
@@ -202,8 +234,11 @@ fn best_for(
             plan,
             &h_of_v,
             (band, scale),
-            settings.step_m,
-            v0,
+            &BandRun {
+                step_m: settings.step_m,
+                v0,
+                stops_m: &stops_m,
+            },
         )?;
         let s = table_strategy(&steps, track.run_distance_m(), "planner-pulse");
         let (sum, _) = simulate_plan(car, track, &s.plan(), &s.name, opts);
