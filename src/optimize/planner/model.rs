@@ -218,10 +218,11 @@ pub fn solve(
     let sol = p.solve()?;
     let speed_mps: Vec<f64> = vars.b.iter().map(|&j| sol.x[j].max(0.0).sqrt()).collect();
     // the trapezoidal time of the profile, a stop's stage leaving from rest, and the stops
+    // as the time budget counts them (braking time from c_j ≤ v_j)
     let stop_time_s: f64 = lap_stop.map_or(0.0, |l| {
         stop_nodes
             .iter()
-            .map(|&j| l.time_cost_s(speed_mps[j]))
+            .map(|&j| l.time_cost_s(sol.x[vars.c[j]].max(0.0)))
             .sum()
     });
     let time_s = (0..stages)
