@@ -18,18 +18,19 @@ fn bench(c: &mut Criterion) {
         effect: Some(default_effect("wind", &ev).expect("wind")),
         ..SynthSettings::default()
     };
+    let model = ecotwin::measure::model::Model::simple(ev.clone()).expect("model");
     let trips: Vec<Trip> = synthesize(&ev, &settings)
         .expect("synth")
         .iter()
         .map(|t| {
             let (fixed, _) = apply(&t.telemetry, &Corrections::default()).expect("corrections");
-            Trip::from_telemetry(&fixed, ev.mass_kg).expect("trip")
+            Trip::from_telemetry(&fixed, &model, &[]).expect("trip")
         })
         .collect();
     let mut g = c.benchmark_group("diagnose");
     g.sample_size(10);
     g.bench_function("4_trips_1000_s_1_hz", |b| {
-        b.iter(|| diagnose(black_box(&ev), &trips, &DiagnoseSettings::default()))
+        b.iter(|| diagnose(black_box(&model), &trips, &DiagnoseSettings::default()))
     });
     g.finish();
 }

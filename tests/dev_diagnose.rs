@@ -30,18 +30,22 @@ fn case(dir: &Path, n: &str) -> (ecotwin::measure::diagnose::Diagnosis, serde_js
     else {
         panic!("dev vehicle is a simple EV")
     };
+    let model = ecotwin::measure::model::Model::simple(ev).unwrap();
     let mut trips = Vec::new();
     for k in 1..=3 {
         let (tel, _) =
             Telemetry::from_csv(&dir.join(format!("case_{n}/trip_{k:02}.csv")), None).unwrap();
         let (fixed, _) = apply(&tel, &Corrections::default()).unwrap();
-        trips.push(Trip::from_telemetry(&fixed, ev.mass_kg).unwrap());
+        trips.push(Trip::from_telemetry(&fixed, &model, &[]).unwrap());
     }
     let answers: serde_json::Value = serde_json::from_str(
         &std::fs::read_to_string(dir.join(format!("answers/case_{n}.json"))).unwrap(),
     )
     .unwrap();
-    (diagnose(&ev, &trips, &DiagnoseSettings::default()), answers)
+    (
+        diagnose(&model, &trips, &DiagnoseSettings::default()),
+        answers,
+    )
 }
 
 fn expected(answers: &serde_json::Value) -> Option<String> {

@@ -22,6 +22,7 @@ use ecotwin::effects::{self, EffectSpec, REGISTRY};
 use ecotwin::measure::calibrate::{calibrate, Calibration};
 use ecotwin::measure::corrections::{self, Corrections};
 use ecotwin::measure::diagnose::{diagnose, DiagnoseSettings, Diagnosis};
+use ecotwin::measure::model::Model;
 use ecotwin::measure::synth::{default_effect, synthesize, write_dataset, SynthSettings};
 use ecotwin::measure::telemetry::Telemetry;
 use ecotwin::measure::trip::Trip;
@@ -50,6 +51,7 @@ fn corrections() -> Corrections {
 
 struct Case {
     ev: SimpleEv,
+    model: Model,
     truth: Option<EffectSpec>,
     trips: Vec<Trip>,
     diagnosis: Diagnosis,
@@ -69,17 +71,19 @@ fn run_case(effect: Option<&str>, seed: u64) -> Case {
     let dir = tempfile::tempdir().unwrap();
     let files = write_dataset(dir.path(), &ev, &settings, &synth).unwrap();
     let corr = corrections();
+    let model = Model::simple(ev.clone()).unwrap();
     let trips: Vec<Trip> = files[..TRIPS]
         .iter()
         .map(|path| {
             let (tel, _report) = Telemetry::from_csv(path, None).unwrap();
             let (fixed, _log) = corrections::apply(&tel, &corr).unwrap();
-            Trip::from_telemetry(&fixed, ev.mass_kg).unwrap()
+            Trip::from_telemetry(&fixed, &model, &[]).unwrap()
         })
         .collect();
-    let diagnosis = diagnose(&ev, &trips, &DiagnoseSettings::default());
+    let diagnosis = diagnose(&model, &trips, &DiagnoseSettings::default());
     Case {
         ev,
+        model,
         truth,
         trips,
         diagnosis,
@@ -134,9 +138,10 @@ fn within(what: &str, got: f64, truth: f64, rel: f64, context: &str) -> Result<(
 
 /// RMS of the terminal-voltage residual over every logged interval [V].
 fn voltage_rms(case: &Case, set: &[(&'static dyn effects::Effect, Vec<f64>)]) -> f64 {
+    let with = case.model.with(set).unwrap();
     let (mut se, mut n) = (0.0, 0usize);
     for t in &case.trips {
-        let (Some(v), Some(m)) = (&t.voltage_v, t.model_voltage_v(&case.ev, set)) else {
+        let (Some(v), Some(m)) = (&t.voltage_v, t.model_voltage_v(&with)) else {
             continue;
         };
         for (a, b) in v.iter().zip(&m) {
@@ -159,7 +164,7 @@ fn evaluate(name: &str, seed: u64) -> Result<String, String> {
         ));
     }
     let effect = effects::by_name(name).unwrap();
-    let cal = calibrate(&case.ev, &[effect], &case.trips, &[], 60.0).unwrap();
+    let cal = calibrate(&case.model, &[effect], &case.trips, &[], 60.0).unwrap();
     let fit_report = format!(
         "calibration of `{name}`: {:?}; mean |trip error| {:.3} % → {:.3} %; warnings {:?}\n{tbl}",
         cal.fitted
@@ -303,7 +308,11 @@ effect_tests! {
 
 #[test]
 fn every_registered_effect_has_an_acceptance_test() {
-    for e in REGISTRY {
+    // the synthetic data here are a simple EV's; the SEM car's own effects are not tested here
+    for e in REGISTRY
+        .iter()
+        .filter(|e| e.applies_to(effects::ModelKind::SimpleEv))
+    {
         assert!(
             TESTED.contains(&e.name()),
             "effect `{}` is in the registry but has no acceptance test here (add it to effect_tests!)",

@@ -11,15 +11,18 @@ use ecotwin::measure::calibrate::calibrate;
 use ecotwin::measure::compare::compare;
 use ecotwin::measure::corrections::{self, Corrections};
 use ecotwin::measure::diagnose::{diagnose, DiagnoseSettings};
+use ecotwin::measure::model::Model;
 use ecotwin::measure::telemetry::{Mapping, Telemetry};
-use ecotwin::measure::trip::{EffectSet, Trip};
-use ecotwin::vehicle::{SimpleEv, Vehicle};
+use ecotwin::measure::trip::Trip;
+use ecotwin::vehicle::Vehicle;
 use serde::Serialize;
 
 /// Arguments shared by the measurement commands.
 #[derive(Debug, Args)]
 pub struct MeasureArgs {
-    /// Vehicle file (.toml, or .json for a flat simple EV) or preset; a simple EV.
+    /// Vehicle file (.toml, or .json for a flat simple EV) or preset: a simple EV, or a SEM
+    /// car (judged in backward mode from the logged speed; `compare` runs it forward from the
+    /// logged throttle). The effects the file lists are applied.
     #[arg(long)]
     pub vehicle: String,
     /// Telemetry CSV files (several trips are judged together).
@@ -71,19 +74,14 @@ fn load_mapping(a: &MeasureArgs) -> Result<Option<Mapping>> {
 }
 
 struct Loaded {
-    ev: SimpleEv,
+    model: Model,
     trips: Vec<Trip>,
     data_issues: Vec<String>,
     corrections: Vec<String>,
 }
 
 fn load(a: &MeasureArgs) -> Result<Loaded> {
-    let Vehicle::SimpleEv(ev) = super::load_vehicle(&a.vehicle)? else {
-        bail!(
-            "vehicle `{}` is a SEM car: compare/diagnose/calibrate work on simple-EV models of logged trips (kind = \"simple_ev\")",
-            a.vehicle
-        );
-    };
+    let model = Model::new(&super::load_vehicle(&a.vehicle)?)?;
     let mapping = load_mapping(a)?;
     let corr = if a.no_corrections {
         Corrections::none()
@@ -107,7 +105,7 @@ fn load(a: &MeasureArgs) -> Result<Loaded> {
         for l in log.iter().filter(|l| l.applied && l.rows_changed > 0) {
             logs.push(format!("{}: {}", tel.name, l.message));
         }
-        let trip = Trip::from_telemetry(&fixed, ev.mass_kg)?;
+        let trip = Trip::from_telemetry(&fixed, &model, &[])?;
         if trip.measured_j.is_none() {
             data_issues.push(format!(
                 "{}: no measured energy (no battery_power_w, nor battery_voltage_v with battery_current_a): this trip is not scored",
@@ -126,7 +124,7 @@ fn load(a: &MeasureArgs) -> Result<Loaded> {
         );
     }
     Ok(Loaded {
-        ev,
+        model,
         trips,
         data_issues,
         corrections: logs,
@@ -158,7 +156,6 @@ fn save(
 fn compare_plots(
     files: &mut Staged,
     l: &Loaded,
-    effects: &EffectSet,
     c: &ecotwin::measure::compare::Comparison,
     dir: &Path,
 ) -> Result<Vec<PathBuf>> {
@@ -167,7 +164,7 @@ fn compare_plots(
         let Some(meas) = &trip.measured_j else {
             continue;
         };
-        let model = trip.model_j(&l.ev, effects);
+        let model = trip.model_j(&l.model);
         let t: Vec<f64> = trip
             .t_start_s
             .iter()
@@ -307,8 +304,7 @@ pub fn run_compare(a: &MeasureArgs, out: &mut dyn Write) -> Result<()> {
         return run_forward_compare(a, &car, out);
     }
     let l = load(a)?;
-    let effects = vehicle_effects(&l.ev)?;
-    let c = compare(&l.ev, &l.trips, &effects, 1000.0);
+    let c = compare(&l.model, &l.trips, 1000.0);
     let o = CompareOut {
         comparison: &c,
         corrections: &l.corrections,
@@ -317,7 +313,7 @@ pub fn run_compare(a: &MeasureArgs, out: &mut dyn Write) -> Result<()> {
     let json = super::json("comparison", &o)?;
     let mut files = Staged::new();
     let figures = match &a.plot {
-        Some(dir) => compare_plots(&mut files, &l, &effects, &c, dir)?,
+        Some(dir) => compare_plots(&mut files, &l, &c, dir)?,
         None => Vec::new(),
     };
     files.commit()?;
@@ -422,14 +418,6 @@ fn print_notes(l: &Loaded, out: &mut dyn Write) -> Result<()> {
     Ok(())
 }
 
-/// The effects already listed in a vehicle file.
-fn vehicle_effects(ev: &SimpleEv) -> Result<Vec<(&'static dyn Effect, Vec<f64>)>> {
-    ev.effects
-        .iter()
-        .map(|s| s.resolve(&ev.name).map_err(Into::into))
-        .collect()
-}
-
 #[derive(Serialize)]
 struct DiagnoseOut<'a> {
     #[serde(flatten)]
@@ -444,7 +432,7 @@ pub fn run_diagnose(a: &MeasureArgs, out: &mut dyn Write) -> Result<()> {
         window_s: a.window_s,
         ..DiagnoseSettings::default()
     };
-    let d = diagnose(&l.ev, &l.trips, &settings);
+    let d = diagnose(&l.model, &l.trips, &settings);
     let o = DiagnoseOut {
         diagnosis: &d,
         corrections: &l.corrections,
@@ -512,9 +500,8 @@ fn diagnose_plots(
         .with_size(960, 440);
     figure.validate()?;
     let mut written = vec![save(files, &figure, dir, "effects-explained")?];
-    let effects = vehicle_effects(&l.ev)?;
-    let c = compare(&l.ev, &l.trips, &effects, 1000.0);
-    written.extend(compare_plots(files, l, &effects, &c, dir)?);
+    let c = compare(&l.model, &l.trips, 1000.0);
+    written.extend(compare_plots(files, l, &c, dir)?);
     Ok(written)
 }
 
@@ -533,26 +520,6 @@ struct CalibrateOut<'a> {
 
 pub fn run_calibrate(a: &CalibrateArgs, out: &mut dyn Write) -> Result<()> {
     let l = load(&a.common)?;
-    let names: Vec<String> = if a.effects.is_empty() {
-        let d = diagnose(
-            &l.ev,
-            &l.trips,
-            &DiagnoseSettings {
-                window_s: a.common.window_s,
-                ..DiagnoseSettings::default()
-            },
-        );
-        match d.top {
-            Some(t) => vec![t],
-            None => bail!("{}; name effects to fit anyway with --effects", d.verdict),
-        }
-    } else {
-        a.effects.clone()
-    };
-    let effects: Vec<&'static dyn Effect> = names
-        .iter()
-        .map(|n| effects::by_name(n))
-        .collect::<Result<_, _>>()?;
     for &i in &a.test {
         if i == 0 || i > l.trips.len() {
             bail!(
@@ -572,28 +539,48 @@ pub fn run_calibrate(a: &CalibrateArgs, out: &mut dyn Write) -> Result<()> {
     if train.is_empty() {
         bail!("every trip is held out for testing: keep at least one for training");
     }
-    let cal = calibrate(&l.ev, &effects, &train, &test, a.common.window_s)?;
-    let mut calibrated = l.ev.clone();
-    calibrated.effects = cal.specs.clone();
-    calibrated.description = format!(
-        "{} — calibrated with {}",
-        l.ev.description,
-        names.join(", ")
-    );
-    ecotwin::io::finite::check("calibrated vehicle", &calibrated)?;
-    let text = toml::to_string(&calibrated)?;
+    // the default choice sees the training trips only: a test trip never influences what is fitted
+    let names: Vec<String> = if a.effects.is_empty() {
+        let settings = DiagnoseSettings {
+            window_s: a.common.window_s,
+            ..DiagnoseSettings::default()
+        };
+        match ecotwin::measure::calibrate::default_choice(&l.model, &train, &settings) {
+            Ok(name) => vec![name],
+            Err(verdict) => bail!(
+                "on the {} training trip(s): {verdict}; name effects to fit anyway with --effects",
+                train.len()
+            ),
+        }
+    } else {
+        a.effects.clone()
+    };
+    let effects: Vec<&'static dyn Effect> = names
+        .iter()
+        .map(|n| effects::by_name(n))
+        .collect::<Result<_, _>>()?;
+    let cal = calibrate(&l.model, &effects, &train, &test, a.common.window_s)?;
+    let calibrated = cal.calibrated.to_vehicle()?;
+    let text = match &calibrated {
+        Vehicle::SimpleEv(ev) => {
+            let mut ev = ev.clone();
+            ev.description = format!("{} — calibrated with {}", ev.description, names.join(", "));
+            ecotwin::io::finite::check("calibrated vehicle", &ev)?;
+            toml::to_string(&ev)?
+        }
+        Vehicle::SemCar(car) => {
+            let mut p = car.params.clone();
+            p.description = format!("{} — calibrated with {}", p.description, names.join(", "));
+            ecotwin::io::finite::check("calibrated vehicle", &p)?;
+            toml::to_string(&p)?
+        }
+    };
     let mut files = Staged::new();
     files.write(&a.out, text.as_bytes())?;
     let mut figure = None;
     if let Some(dir) = &a.common.plot {
-        let none: Vec<(&dyn Effect, Vec<f64>)> = Vec::new();
-        let set: Vec<(&dyn Effect, Vec<f64>)> = cal
-            .specs
-            .iter()
-            .map(|s| s.resolve("calibration"))
-            .collect::<Result<_, _>>()?;
-        let before = compare(&l.ev, &l.trips, &none, 1e9);
-        let after = compare(&l.ev, &l.trips, &set, 1e9);
+        let before = compare(&l.model, &l.trips, 1e9);
+        let after = compare(&cal.calibrated, &l.trips, 1e9);
         let rows: Vec<(String, f64, f64)> = before
             .trips
             .iter()

@@ -3,7 +3,7 @@
 //!
 //! ΔP_batt = P_aux [W].
 
-use super::{Adjust, Effect, Interval, Nominal, Param};
+use super::{Adjust, Effect, Interval, ModelKind, Nominal, Param};
 
 /// Extra constant auxiliary power.
 pub struct Aux;
@@ -19,16 +19,22 @@ impl Effect for Aux {
         "residual power constant in time: energy residual proportional to duration, present while stopped"
     }
     fn params(&self) -> Vec<Param> {
-        vec![Param {
-            name: "extra_w",
-            lower: -5_000.0,
-            upper: 30_000.0,
-            initial: 0.0,
-            angle_deg: false,
-        }]
+        vec![Param::new("extra_w", -5_000.0, 30_000.0, 0.0, 500.0)]
+    }
+    fn applies_to(&self, _kind: ModelKind) -> bool {
+        true
     }
     fn apply(&self, p: &[f64], _iv: &Interval, _n: &Nominal, adj: &mut Adjust) {
         adj.aux_w += p[0];
+    }
+    /// A total auxiliary power below zero would charge the battery.
+    fn implausible(&self, p: &[f64], n: &Nominal) -> Vec<String> {
+        let total = n.aux_power_w + p[0];
+        if total < 0.0 {
+            vec![format!("the auxiliary load {total:.0} W is negative")]
+        } else {
+            Vec::new()
+        }
     }
     fn explain(&self, p: &[f64], sd: &[f64], n: &Nominal) -> String {
         format!(

@@ -18,13 +18,7 @@ impl Effect for BatteryResistance {
         "terminal-voltage residual proportional to the current: V_meas − V_model = −ΔR·I"
     }
     fn params(&self) -> Vec<Param> {
-        vec![Param {
-            name: "extra_ohm",
-            lower: -1.0,
-            upper: 5.0,
-            initial: 0.0,
-            angle_deg: false,
-        }]
+        vec![Param::new("extra_ohm", -1.0, 5.0, 0.0, 0.05)]
     }
     fn channel(&self) -> Channel {
         Channel::Voltage

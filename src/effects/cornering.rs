@@ -2,8 +2,12 @@
 //! α = F_y/C_α, whose drag is F_y·sin α ≈ F_y²/C_α (linear tyre, Pacejka §1.2):
 //!
 //! ΔF = c·(m·v²·κ)², c = 1/C_α [rad/N].
+//!
+//! A SEM car, whose body already has this drag with a stiffness C, takes it as its own
+//! stiffness: 1/C' = 1/C + c.
 
-use super::{Adjust, Effect, Interval, Nominal, Param};
+use super::{Adjust, Effect, Interval, ModelKind, Nominal, Param};
+use crate::vehicle::SemCarParams;
 
 /// Cornering drag through a total cornering stiffness.
 pub struct Cornering;
@@ -19,13 +23,16 @@ impl Effect for Cornering {
         "residual only in curves, growing with the square of the lateral force (v² κ)²"
     }
     fn params(&self) -> Vec<Param> {
-        vec![Param {
-            name: "drag_per_n",
-            lower: 0.0,
-            upper: 1e-3,
-            initial: 1e-6,
-            angle_deg: false,
-        }]
+        vec![Param::new("drag_per_n", 0.0, 1e-3, 1e-6, 3e-05)]
+    }
+    fn applies_to(&self, _kind: ModelKind) -> bool {
+        true
+    }
+    fn absorb(&self, p: &[f64], car: &mut SemCarParams) -> bool {
+        let c0 = car.body.cornering_stiffness_n_per_rad;
+        let c = if c0 > 0.0 { 1.0 / c0 } else { 0.0 } + p[0];
+        car.body.cornering_stiffness_n_per_rad = if c > 0.0 { (1.0 / c).min(1e9) } else { 0.0 };
+        true
     }
     fn apply(&self, p: &[f64], iv: &Interval, _n: &Nominal, adj: &mut Adjust) {
         let fy = iv.mass_kg * iv.speed_mps * iv.speed_mps * iv.curvature_1pm;

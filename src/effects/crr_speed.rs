@@ -3,8 +3,9 @@
 //!
 //! ΔF = m·g·cos θ·c_v·v [N].
 
-use super::{Adjust, Effect, Interval, Nominal, Param};
+use super::{Adjust, Effect, Interval, ModelKind, Nominal, Param};
 use crate::vehicle::body::GRAVITY_MPS2;
+use crate::vehicle::SemCarParams;
 
 /// Rolling-resistance coefficient growing linearly with speed.
 pub struct CrrSpeed;
@@ -20,22 +21,18 @@ impl Effect for CrrSpeed {
         "residual force proportional to speed, the same in every direction, zero at rest"
     }
     fn params(&self) -> Vec<Param> {
-        vec![Param {
-            name: "crr_per_mps",
-            lower: -0.002,
-            upper: 0.01,
-            initial: 0.0,
-            angle_deg: false,
-        }]
+        vec![Param::new("crr_per_mps", -0.002, 0.01, 0.0, 0.0001)]
+    }
+    fn applies_to(&self, _kind: ModelKind) -> bool {
+        true
+    }
+    fn absorb(&self, p: &[f64], car: &mut SemCarParams) -> bool {
+        car.body.crr_per_mps += p[0];
+        true
     }
     fn apply(&self, p: &[f64], iv: &Interval, _n: &Nominal, adj: &mut Adjust) {
         if iv.speed_mps > 0.0 {
-            let cos = if iv.ds_m > 0.0 {
-                (1.0 - (iv.dh_m / iv.ds_m).powi(2)).max(0.0).sqrt()
-            } else {
-                1.0
-            };
-            adj.force_n += iv.mass_kg * GRAVITY_MPS2 * cos * p[0] * iv.speed_mps;
+            adj.force_n += iv.mass_kg * GRAVITY_MPS2 * iv.cos_grade() * p[0] * iv.speed_mps;
         }
     }
     fn explain(&self, p: &[f64], sd: &[f64], n: &Nominal) -> String {

@@ -17,16 +17,19 @@ impl Effect for DriveEfficiency {
         "residual proportional to the positive traction power, absent while braking or stopped"
     }
     fn params(&self) -> Vec<Param> {
-        vec![Param {
-            name: "factor",
-            lower: 0.5,
-            upper: 1.3,
-            initial: 1.0,
-            angle_deg: false,
-        }]
+        vec![Param::new("factor", 0.5, 1.3, 1.0, 0.05)]
     }
     fn apply(&self, p: &[f64], _iv: &Interval, _n: &Nominal, adj: &mut Adjust) {
         adj.drive_efficiency_factor *= p[0];
+    }
+    /// A drive efficiency above 1 is not a drivetrain.
+    fn implausible(&self, p: &[f64], n: &Nominal) -> Vec<String> {
+        let eta = n.drive_efficiency * p[0];
+        if eta > 1.0 {
+            vec![format!("drive efficiency {eta:.3} is above 1")]
+        } else {
+            Vec::new()
+        }
     }
     fn explain(&self, p: &[f64], sd: &[f64], n: &Nominal) -> String {
         format!(

@@ -25,20 +25,8 @@ impl Effect for Heater {
     }
     fn params(&self) -> Vec<Param> {
         vec![
-            Param {
-                name: "heat_w_per_k",
-                lower: 0.0,
-                upper: 2_000.0,
-                initial: 50.0,
-                angle_deg: false,
-            },
-            Param {
-                name: "cool_w_per_k",
-                lower: 0.0,
-                upper: 2_000.0,
-                initial: 50.0,
-                angle_deg: false,
-            },
+            Param::new("heat_w_per_k", 0.0, 2_000.0, 50.0, 50.0),
+            Param::new("cool_w_per_k", 0.0, 2_000.0, 50.0, 50.0),
         ]
     }
     fn apply(&self, p: &[f64], iv: &Interval, _n: &Nominal, adj: &mut Adjust) {

@@ -8,23 +8,29 @@
 //! read the one [`REGISTRY`]; adding an effect is one new file and one line there
 //! (docs/measurement.md, "Adding an effect").
 
+pub mod aero;
 pub mod aux;
 pub mod battery_resistance;
 pub mod cornering;
 pub mod crr_speed;
 pub mod drive_efficiency;
+pub mod drivetrain_loss;
 pub mod heater;
 pub mod payload;
 pub mod regen_decel;
 pub mod road_load;
+pub mod rolling;
 pub mod wind;
 
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
+use crate::vehicle::SemCarParams;
 
-/// What an effect can see of one logged interval.
-#[derive(Debug, Clone, Copy, Default, PartialEq)]
+/// What an effect can see of one logged (or simulated) interval, and what the vehicle's one
+/// power function ([`crate::vehicle::SimpleEv::interval_power`],
+/// [`crate::vehicle::SemCar::interval_power`]) is given.
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Interval {
     /// Duration [s].
     pub dt_s: f64,
@@ -42,12 +48,82 @@ pub struct Interval {
     pub curvature_1pm: f64,
     /// Ambient temperature [°C].
     pub ambient_c: f64,
-    /// Vehicle mass of the trip [kg].
+    /// Vehicle mass of the trip [kg] (a trip-level parameter: the nominal mass, a logged
+    /// `mass_kg`, a trip table or a fitted payload).
     pub mass_kg: f64,
+    /// Logged auxiliary power drawn besides traction (heater, A/C, any `*_power_w` channel
+    /// mapped as auxiliary), a known load [W] (0 when none is logged).
+    pub known_aux_w: f64,
+    /// Battery temperature [°C] (the ambient when not logged).
+    pub battery_temp_c: f64,
+    /// Time since the start of the trip, at the middle of the interval [s].
+    pub trip_time_s: f64,
 }
 
-/// Changes an effect makes to the nominal model of one interval. Start from
-/// [`Adjust::default`] (no change); effects add to it.
+impl Default for Interval {
+    fn default() -> Self {
+        Interval {
+            dt_s: 0.0,
+            speed_mps: 0.0,
+            accel_mps2: 0.0,
+            ds_m: 0.0,
+            dh_m: 0.0,
+            heading_rad: 0.0,
+            curvature_1pm: 0.0,
+            ambient_c: 20.0,
+            mass_kg: 0.0,
+            known_aux_w: 0.0,
+            battery_temp_c: 20.0,
+            trip_time_s: 0.0,
+        }
+    }
+}
+
+/// Largest |sin θ| of a grade taken from Δh/Δs (50 %: beyond it a logged elevation is noise).
+pub const MAX_SIN_GRADE: f64 = 0.5;
+
+impl Interval {
+    /// An interval from the speeds at its ends: v̄ = (v₀ + v₁)/2, a = (v₁ − v₀)/Δt,
+    /// Δs = v̄·Δt (the trapezoid of docs/model.md §11); the other fields at their defaults.
+    pub fn from_speeds(dt_s: f64, v0_mps: f64, v1_mps: f64, dh_m: f64, mass_kg: f64) -> Self {
+        let v = 0.5 * (v0_mps + v1_mps);
+        Interval {
+            dt_s,
+            speed_mps: v,
+            accel_mps2: (v1_mps - v0_mps) / dt_s,
+            ds_m: v * dt_s,
+            dh_m,
+            mass_kg,
+            ..Interval::default()
+        }
+    }
+
+    /// sin θ = clamp(Δh/Δs, ±[`MAX_SIN_GRADE`]) (0 when standing).
+    #[inline]
+    pub fn sin_grade(&self) -> f64 {
+        if self.ds_m > 1e-9 {
+            (self.dh_m / self.ds_m).clamp(-MAX_SIN_GRADE, MAX_SIN_GRADE)
+        } else {
+            0.0
+        }
+    }
+
+    /// cos θ = √(1 − sin²θ).
+    #[inline]
+    pub fn cos_grade(&self) -> f64 {
+        let s = self.sin_grade();
+        (1.0 - s * s).sqrt()
+    }
+
+    /// Lateral acceleration v²·κ [m/s²].
+    #[inline]
+    pub fn lateral_accel_mps2(&self) -> f64 {
+        self.speed_mps * self.speed_mps * self.curvature_1pm
+    }
+}
+
+/// Changes effects make to the nominal model of one interval. Start from
+/// [`Adjust::default`] (no change); effects add to it ([`fold`]).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Adjust {
     /// Extra resisting force at the wheel [N].
@@ -80,6 +156,20 @@ impl Default for Adjust {
     }
 }
 
+/// Effects with their parameter values, in the order they are folded.
+pub type EffectSet<'a> = [(&'a dyn Effect, Vec<f64>)];
+
+/// The one place effects are folded: every effect of `set` adds to one [`Adjust`] for the
+/// interval, in order.
+#[inline]
+pub fn fold(set: &EffectSet, iv: &Interval, nominal: &Nominal) -> Adjust {
+    let mut adj = Adjust::default();
+    for (e, p) in set {
+        e.apply(p, iv, nominal, &mut adj);
+    }
+    adj
+}
+
 /// One parameter of an effect.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Param {
@@ -90,14 +180,72 @@ pub struct Param {
     pub upper: f64,
     /// Starting value of a fit.
     pub initial: f64,
+    /// Typical size of a value that matters, in the parameter's unit: the fit works on
+    /// θ/scale so that every parameter is of order one (a cornering drag of 3·10⁻⁵ rad/N and
+    /// an auxiliary load of 1 500 W alike), and multi-start fits start at multiples of it.
+    pub scale: f64,
     /// Whether the parameter is an angle in degrees (periodic; the fit starts from several
     /// values).
     pub angle_deg: bool,
 }
 
+impl Param {
+    /// A bounded parameter with its starting value and typical size.
+    pub const fn new(
+        name: &'static str,
+        lower: f64,
+        upper: f64,
+        initial: f64,
+        scale: f64,
+    ) -> Param {
+        Param {
+            name,
+            lower,
+            upper,
+            initial,
+            scale,
+            angle_deg: false,
+        }
+    }
+
+    /// An angle in degrees (periodic), fitted from several starting directions.
+    pub const fn angle(name: &'static str) -> Param {
+        Param {
+            name,
+            lower: -360.0,
+            upper: 720.0,
+            initial: 0.0,
+            scale: 90.0,
+            angle_deg: true,
+        }
+    }
+}
+
+/// The kind of vehicle model an effect is applied to.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ModelKind {
+    /// Constant efficiencies and an OCV–R pack (`kind = "simple_ev"`).
+    SimpleEv,
+    /// The SEM car: DC motors, freewheels, controller map, cell-level pack (`kind = "sem_car"`).
+    SemCar,
+}
+
+impl ModelKind {
+    /// Words for messages.
+    pub fn label(self) -> &'static str {
+        match self {
+            ModelKind::SimpleEv => "simple EV",
+            ModelKind::SemCar => "SEM car",
+        }
+    }
+}
+
 /// What the nominal vehicle tells an effect (for bounds and explanations).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Nominal {
+    /// The kind of model.
+    pub kind: ModelKind,
     pub mass_kg: f64,
     pub cda_m2: f64,
     pub crr: f64,
@@ -136,6 +284,23 @@ pub trait Effect: Sync + Send {
     fn apply(&self, p: &[f64], iv: &Interval, nominal: &Nominal, adj: &mut Adjust);
     /// A sentence that explains a fit in words, e.g. "wind of about 4 m/s from the south-west".
     fn explain(&self, p: &[f64], sd: &[f64], nominal: &Nominal) -> String;
+    /// The kinds of vehicle the effect applies to (default: the simple EV only).
+    fn applies_to(&self, kind: ModelKind) -> bool {
+        kind == ModelKind::SimpleEv
+    }
+    /// Writes the effect into a SEM car's own parameters when it is one of them (C_rr, C_dA,
+    /// cornering stiffness, loss scale), so that the forward simulation models it; returns
+    /// whether it did. Such an effect is then not folded ([`apply`](Effect::apply) is not
+    /// called for that car). Default: not a car parameter.
+    fn absorb(&self, _p: &[f64], _car: &mut SemCarParams) -> bool {
+        false
+    }
+    /// Physical implausibility of fitted values (e.g. a negative f1, an f0 far from C_rr·m·g):
+    /// each problem as a sentence; an effect with any is flagged and kept out of a written
+    /// vehicle file (docs/measurement.md, "An honest protocol"). Default: none.
+    fn implausible(&self, _p: &[f64], _nominal: &Nominal) -> Vec<String> {
+        Vec::new()
+    }
 }
 
 /// Every effect the tool knows. The diagnosis tries each of them.
@@ -150,6 +315,9 @@ pub static REGISTRY: &[&dyn Effect] = &[
     &drive_efficiency::DriveEfficiency,
     &battery_resistance::BatteryResistance,
     &road_load::RoadLoad,
+    &rolling::Rolling,
+    &aero::Aero,
+    &drivetrain_loss::DrivetrainLoss,
 ];
 
 /// The effect of that name.

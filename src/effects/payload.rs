@@ -3,7 +3,7 @@
 //!
 //! ΔF = Δm·(g·C_rr·cos θ + g·sin θ + (1 + f_rot)·a) [N].
 
-use super::{Adjust, Effect, Interval, Nominal, Param};
+use super::{Adjust, Effect, Interval, ModelKind, Nominal, Param};
 
 /// Extra mass.
 pub struct Payload;
@@ -19,16 +19,26 @@ impl Effect for Payload {
         "residual proportional to acceleration and climbing work, and to distance through rolling resistance"
     }
     fn params(&self) -> Vec<Param> {
-        vec![Param {
-            name: "extra_mass_kg",
-            lower: -20_000.0,
-            upper: 40_000.0,
-            initial: 0.0,
-            angle_deg: false,
-        }]
+        vec![Param::new("extra_mass_kg", -20_000.0, 40_000.0, 0.0, 100.0)]
+    }
+    fn applies_to(&self, _kind: ModelKind) -> bool {
+        true
     }
     fn apply(&self, p: &[f64], _iv: &Interval, _n: &Nominal, adj: &mut Adjust) {
         adj.mass_kg += p[0];
+    }
+    /// Less than half the nominal mass, or more than four times it, is not a payload.
+    fn implausible(&self, p: &[f64], n: &Nominal) -> Vec<String> {
+        let m = n.mass_kg + p[0];
+        if m < 0.5 * n.mass_kg || m > 4.0 * n.mass_kg {
+            vec![format!(
+                "a mass of {m:.0} kg is {:.2} × the nominal {:.0} kg",
+                m / n.mass_kg,
+                n.mass_kg
+            )]
+        } else {
+            Vec::new()
+        }
     }
     fn explain(&self, p: &[f64], sd: &[f64], n: &Nominal) -> String {
         format!(

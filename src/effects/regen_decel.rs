@@ -26,13 +26,7 @@ impl Effect for RegenDecel {
         "residual only while braking, largest in gentle decelerations"
     }
     fn params(&self) -> Vec<Param> {
-        vec![Param {
-            name: "alpha_mps2",
-            lower: 0.0,
-            upper: 3.0,
-            initial: 0.05,
-            angle_deg: false,
-        }]
+        vec![Param::new("alpha_mps2", 0.0, 3.0, 0.05, 0.1)]
     }
     fn apply(&self, p: &[f64], iv: &Interval, _n: &Nominal, adj: &mut Adjust) {
         if iv.accel_mps2 < -DEADBAND_MPS2 {

@@ -18,31 +18,34 @@ impl Effect for RoadLoad {
     }
     fn params(&self) -> Vec<Param> {
         vec![
-            Param {
-                name: "f0_n",
-                lower: 0.0,
-                upper: 5_000.0,
-                initial: 200.0,
-                angle_deg: false,
-            },
-            Param {
-                name: "f1_n_s_per_m",
-                lower: -200.0,
-                upper: 200.0,
-                initial: 0.0,
-                angle_deg: false,
-            },
-            Param {
-                name: "f2_n_s2_per_m2",
-                lower: 0.0,
-                upper: 20.0,
-                initial: 1.0,
-                angle_deg: false,
-            },
+            Param::new("f0_n", 0.0, 5_000.0, 200.0, 50.0),
+            Param::new("f1_n_s_per_m", -200.0, 200.0, 0.0, 2.0),
+            Param::new("f2_n_s2_per_m2", 0.0, 20.0, 1.0, 0.1),
         ]
     }
     fn apply(&self, p: &[f64], _iv: &Interval, _n: &Nominal, adj: &mut Adjust) {
         adj.road_load = Some([p[0], p[1], p[2]]);
+    }
+    /// f1 < 0 (a resistance falling with speed) and an f0 more than a factor 3 from the
+    /// nominal C_rr·m·g are not a vehicle's road load: a fit that gives them is trading the
+    /// coefficients against another effect.
+    fn implausible(&self, p: &[f64], n: &Nominal) -> Vec<String> {
+        let mut out = Vec::new();
+        if p[1] < 0.0 {
+            out.push(format!(
+                "f1 = {:.2} N·s/m is negative: a resistance that falls with speed is not a road load",
+                p[1]
+            ));
+        }
+        let f0_nominal = n.mass_kg * crate::vehicle::body::GRAVITY_MPS2 * n.crr;
+        if f0_nominal > 0.0 && !(f0_nominal / 3.0..=3.0 * f0_nominal).contains(&p[0]) {
+            out.push(format!(
+                "f0 = {:.0} N is {:.1} × C_rr·m·g = {f0_nominal:.0} N: outside the factor 3 a rolling resistance can be off by",
+                p[0],
+                p[0] / f0_nominal
+            ));
+        }
+        out
     }
     fn explain(&self, p: &[f64], sd: &[f64], n: &Nominal) -> String {
         format!(

@@ -4,7 +4,7 @@
 //!
 //! ΔF = ½·ρ·C_dA·[(v + v_h)·|v + v_h| − v²] [N].
 
-use super::{Adjust, Effect, Interval, Nominal, Param};
+use super::{Adjust, Effect, Interval, ModelKind, Nominal, Param};
 
 /// Steady wind of a speed and a direction.
 pub struct Wind;
@@ -21,21 +21,12 @@ impl Effect for Wind {
     }
     fn params(&self) -> Vec<Param> {
         vec![
-            Param {
-                name: "speed_mps",
-                lower: 0.0,
-                upper: 25.0,
-                initial: 3.0,
-                angle_deg: false,
-            },
-            Param {
-                name: "from_deg",
-                lower: -360.0,
-                upper: 720.0,
-                initial: 0.0,
-                angle_deg: true,
-            },
+            Param::new("speed_mps", 0.0, 25.0, 3.0, 3.0),
+            Param::angle("from_deg"),
         ]
+    }
+    fn applies_to(&self, _kind: ModelKind) -> bool {
+        true
     }
     fn apply(&self, p: &[f64], iv: &Interval, n: &Nominal, adj: &mut Adjust) {
         let v = iv.speed_mps;

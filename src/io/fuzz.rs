@@ -263,10 +263,13 @@ fn score_log(f: &Fixtures, tel: &Telemetry, c: &Corrections) {
     let Ok((fixed, _)) = corrections::apply(tel, c) else {
         return;
     };
-    let Ok(trip) = Trip::from_telemetry(&fixed, f.ev.mass_kg) else {
+    let Ok(model) = crate::measure::model::Model::simple(f.ev.clone()) else {
         return;
     };
-    let comparison = compare(&f.ev, std::slice::from_ref(&trip), &[], 1000.0);
+    let Ok(trip) = Trip::from_telemetry(&fixed, &model, &[]) else {
+        return;
+    };
+    let comparison = compare(&model, std::slice::from_ref(&trip), 1000.0);
     assert_finite("comparison", &comparison);
 }
 

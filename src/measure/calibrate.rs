@@ -8,9 +8,10 @@ use serde::Serialize;
 use crate::effects::{Channel, Effect, EffectSpec};
 use crate::error::{Error, Result};
 use crate::measure::compare::{compare, Overall};
-use crate::measure::diagnose::identifiability_warnings;
+use crate::measure::evidence::{bins, energy_residuals, voltage_residuals, windows};
+use crate::measure::fit::{fit_params, warnings_for};
+use crate::measure::model::Model;
 use crate::measure::trip::Trip;
-use crate::vehicle::SimpleEv;
 
 /// One fitted parameter.
 #[derive(Debug, Clone, Serialize)]
@@ -37,14 +38,31 @@ pub struct Calibration {
     /// The same on the test trips (when any).
     pub test_before: Option<Overall>,
     pub test_after: Option<Overall>,
-    /// The effects as they go into a vehicle file.
+    /// The effects fitted here, as they go into a vehicle file.
     #[serde(skip)]
     pub specs: Vec<EffectSpec>,
+    /// The model with its own effects and the fitted ones (what goes into the file).
+    #[serde(skip)]
+    pub calibrated: Model,
 }
 
-/// Fits `effects` jointly on `train`, and reports on `test` too.
+/// The effect `calibrate` fits when none is named: the top significant effect of a diagnosis
+/// of the model (with its own effects) on the **training** trips, or the diagnosis' verdict
+/// when nothing is significant. Only training trips may be passed: a test trip must never
+/// influence what is fitted.
+pub fn default_choice(
+    model: &Model,
+    train: &[Trip],
+    settings: &crate::measure::diagnose::DiagnoseSettings,
+) -> std::result::Result<String, String> {
+    let d = crate::measure::diagnose::diagnose(model, train, settings);
+    d.top.ok_or(d.verdict)
+}
+
+/// Fits `effects` jointly on `train` on top of the model's own effects, and reports on
+/// `test` too.
 pub fn calibrate(
-    ev: &SimpleEv,
+    model: &Model,
     effects: &[&'static dyn Effect],
     train: &[Trip],
     test: &[Trip],
@@ -55,10 +73,13 @@ pub fn calibrate(
             "calibrate: no effect to fit (name one with --effects, or run diagnose)".into(),
         ));
     }
+    for e in effects {
+        crate::measure::model::check_applies(model, *e)?;
+    }
     if let Some(e) = effects.iter().find(|e| e.channel() == Channel::Voltage) {
         if train
             .iter()
-            .all(|t| t.voltage_v.is_none() || t.current_a.is_none())
+            .all(|t| t.voltage_v.is_none() || t.current_a.is_none() || t.voltage_from_model)
         {
             return Err(Error::Optimizer(format!(
                 "calibrate: `{}` needs battery voltage and current in the logs",
@@ -79,25 +100,27 @@ pub fn calibrate(
             })
             .collect()
     };
-    let wins: Vec<_> = train
-        .iter()
-        .map(|t| crate::measure::diagnose::bins(t, window_s))
-        .collect();
+    let wins: Vec<_> = train.iter().map(|t| bins(t, window_s)).collect();
     let has_voltage = effects.iter().any(|e| e.channel() == Channel::Voltage);
-    let residuals = |x: &[f64]| -> Vec<f64> {
-        let set = split(x);
-        let mut r = crate::measure::diagnose::residuals_for(ev, train, &wins, &set);
+    let n_res = {
+        let mut n = energy_residuals(model, train, &wins).len();
         if has_voltage {
-            for trip in train {
-                if let Some(steps) = trip.voltage_residual_steps(ev, &set) {
-                    r.extend(steps);
-                }
-            }
+            n += voltage_residuals(model, train).len();
+        }
+        n
+    };
+    let residuals = |x: &[f64]| -> Vec<f64> {
+        let Ok(m) = model.with(&split(x)) else {
+            return vec![f64::MAX.sqrt(); n_res];
+        };
+        let mut r = energy_residuals(&m, train, &wins);
+        if has_voltage {
+            r.extend(voltage_residuals(&m, train));
         }
         r
     };
     let all: Vec<crate::effects::Param> = specs.iter().flatten().copied().collect();
-    let fit = crate::measure::fit::fit_params(residuals, &all);
+    let fit = fit_params(residuals, &all);
     let mut params = fit.params.clone();
     let mut at0 = 0;
     for (e, s) in effects.iter().zip(&specs) {
@@ -105,8 +128,8 @@ pub fn calibrate(
         at0 += s.len();
     }
     let set = split(&params);
+    let calibrated = model.with(&set)?;
     let mut fitted = Vec::new();
-    let mut warnings = Vec::new();
     let mut at = 0;
     for (e, s) in effects.iter().zip(&specs) {
         for p in s {
@@ -124,24 +147,8 @@ pub fn calibrate(
         .iter()
         .map(|f| format!("{}.{}", f.effect, f.parameter))
         .collect();
-    for (j, name) in names.iter().enumerate() {
-        if fit.at_bound[j] {
-            warnings.push(format!("`{name}` sits on its bound"));
-        }
-        if !fit.sd[j].is_finite() {
-            warnings.push(format!("`{name}` is not identifiable from these data"));
-        }
-        for (i, other) in names.iter().enumerate().take(j) {
-            let c = fit.correlation[i][j];
-            if c.is_finite() && c.abs() > 0.95 {
-                warnings.push(format!("`{other}` and `{name}` are correlated ({c:.3}): the data fix a combination, not each one"));
-            }
-        }
-    }
-    let n_windows: usize = train
-        .iter()
-        .map(|t| crate::measure::diagnose::windows(t, window_s).len())
-        .sum();
+    let mut warnings = warnings_for(&names, &fit);
+    let n_windows: usize = train.iter().map(|t| windows(t, window_s).len()).sum();
     if n_windows <= fitted.len() {
         warnings.push(format!(
             "{} parameters from {} energy windows: not identifiable (one energy number cannot fix several parameters)",
@@ -149,22 +156,14 @@ pub fn calibrate(
             n_windows
         ));
     }
-    if effects.len() == 1 {
-        for w in identifiability_warnings(effects[0], &fit) {
-            if !warnings.contains(&w) {
-                warnings.push(w);
-            }
-        }
-    }
-    let none: Vec<(&dyn Effect, Vec<f64>)> = Vec::new();
-    let before = compare(ev, train, &none, 1e9).overall;
-    let after = compare(ev, train, &set, 1e9).overall;
+    let before = compare(model, train, 1e9).overall;
+    let after = compare(&calibrated, train, 1e9).overall;
     let (test_before, test_after) = if test.is_empty() {
         (None, None)
     } else {
         (
-            Some(compare(ev, test, &none, 1e9).overall),
-            Some(compare(ev, test, &set, 1e9).overall),
+            Some(compare(model, test, 1e9).overall),
+            Some(compare(&calibrated, test, 1e9).overall),
         )
     };
     Ok(Calibration {
@@ -176,5 +175,6 @@ pub fn calibrate(
         test_before,
         test_after,
         specs: set.iter().map(|(e, v)| EffectSpec::new(*e, v)).collect(),
+        calibrated,
     })
 }

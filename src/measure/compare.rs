@@ -4,8 +4,8 @@
 use serde::Serialize;
 
 use crate::effects::Interval;
-use crate::measure::trip::{EffectSet, Trip};
-use crate::vehicle::SimpleEv;
+use crate::measure::model::Model;
+use crate::measure::trip::Trip;
 
 /// Comparison of one trip.
 #[derive(Debug, Clone, Serialize)]
@@ -103,9 +103,9 @@ pub struct SegmentRow {
     pub energy_error_pct: f64,
 }
 
-/// Compares the model (with `effects`) to each trip's measured energy. Trips without a
+/// Compares the model (with its effects) to each trip's measured energy. Trips without a
 /// measured power are skipped.
-pub fn compare(ev: &SimpleEv, trips: &[Trip], effects: &EffectSet, segment_m: f64) -> Comparison {
+pub fn compare(model: &Model, trips: &[Trip], segment_m: f64) -> Comparison {
     let mut out = Vec::new();
     let mut regimes: Vec<(f64, f64, f64)> = vec![(0.0, 0.0, 0.0); REGIMES.len()];
     let mut segments = Vec::new();
@@ -114,21 +114,21 @@ pub fn compare(ev: &SimpleEv, trips: &[Trip], effects: &EffectSet, segment_m: f6
         let Some(meas) = &trip.measured_j else {
             continue;
         };
-        let model = trip.model_j(ev, effects);
+        let modelled = trip.model_j(model);
         let (mut cm, mut cs, mut drift, mut se) = (0.0, 0.0, 0.0f64, 0.0);
         let mut seg_start = 0.0;
         let (mut seg_meas, mut seg_model) = (0.0, 0.0);
         for (k, iv) in trip.intervals.iter().enumerate() {
             cm += meas[k];
-            cs += model[k];
+            cs += modelled[k];
             drift = drift.max((cs - cm).abs());
-            se += ((model[k] - meas[k]) / iv.dt_s).powi(2) * iv.dt_s;
+            se += ((modelled[k] - meas[k]) / iv.dt_s).powi(2) * iv.dt_s;
             let r = REGIMES.iter().position(|&n| n == regime(iv)).unwrap_or(0);
             regimes[r].0 += iv.dt_s;
             regimes[r].1 += meas[k];
-            regimes[r].2 += model[k];
+            regimes[r].2 += modelled[k];
             seg_meas += meas[k];
-            seg_model += model[k];
+            seg_model += modelled[k];
             let s_end = trip.s_start_m[k] + iv.ds_m;
             if s_end - seg_start >= segment_m || k + 1 == trip.intervals.len() {
                 segments.push(SegmentRow {

@@ -21,9 +21,10 @@ use std::collections::BTreeMap;
 use serde::Serialize;
 
 use crate::effects::{Channel, Effect, REGISTRY};
-use crate::measure::fit::FitResult;
-use crate::measure::trip::{nominal, Trip};
-use crate::vehicle::SimpleEv;
+use crate::measure::evidence::{bins, energy_residuals, sse, voltage_residuals, Bins};
+use crate::measure::fit::{fit_params, identifiability_warnings};
+use crate::measure::model::Model;
+use crate::measure::trip::Trip;
 
 /// Settings of a diagnosis.
 #[derive(Debug, Clone, PartialEq)]
@@ -86,88 +87,8 @@ pub struct Diagnosis {
     pub baseline_mean_abs_trip_error_pct: f64,
 }
 
-/// Window index ranges of each trip.
-pub fn windows(trip: &Trip, window_s: f64) -> Vec<std::ops::Range<usize>> {
-    let mut out = Vec::new();
-    let (mut start, mut t) = (0usize, 0.0);
-    for (k, iv) in trip.intervals.iter().enumerate() {
-        t += iv.dt_s;
-        if t >= window_s || k + 1 == trip.intervals.len() {
-            out.push(start..k + 1);
-            start = k + 1;
-            t = 0.0;
-        }
-    }
-    out
-}
-
-/// The residual bins of one trip: the window each interval belongs to.
-///
-/// (Splitting each window further by regime — standing, traction, braking — was tried and
-/// dropped: on the synthetic acceptance data it bought nothing, and on real logs whose model
-/// misses several things at once it let a traction-only effect win over the auxiliary load
-/// that the stops show.)
-#[derive(Debug, Clone)]
-pub struct Bins {
-    pub of_interval: Vec<usize>,
-    pub count: usize,
-}
-
-/// Bins of a trip for windows of `window_s`.
-pub fn bins(trip: &Trip, window_s: f64) -> Bins {
-    let mut of_interval = vec![0; trip.intervals.len()];
-    let ranges = windows(trip, window_s);
-    for (w, range) in ranges.iter().enumerate() {
-        for k in range.clone() {
-            of_interval[k] = w;
-        }
-    }
-    Bins {
-        of_interval,
-        count: ranges.len(),
-    }
-}
-
-/// The energy residuals of every non-empty bin of every trip for one effect with parameters `p`.
-pub fn energy_residuals(
-    ev: &SimpleEv,
-    trips: &[Trip],
-    bins: &[Bins],
-    effect: Option<&dyn Effect>,
-    p: &[f64],
-) -> Vec<f64> {
-    let set: Vec<(&dyn Effect, Vec<f64>)> =
-        effect.map(|e| vec![(e, p.to_vec())]).unwrap_or_default();
-    residuals_for(ev, trips, bins, &set)
-}
-
-/// The bin residuals for any set of effects.
-pub fn residuals_for(
-    ev: &SimpleEv,
-    trips: &[Trip],
-    bins: &[Bins],
-    set: &crate::measure::trip::EffectSet,
-) -> Vec<f64> {
-    let mut r = Vec::new();
-    for (trip, b) in trips.iter().zip(bins) {
-        let Some(meas) = &trip.measured_j else {
-            continue;
-        };
-        let model = trip.model_j(ev, set);
-        let mut acc = vec![0.0; b.count];
-        let mut used = vec![false; b.count];
-        for (k, &bin) in b.of_interval.iter().enumerate() {
-            acc[bin] += meas[k] - model[k];
-            used[bin] = true;
-        }
-        r.extend(acc.iter().zip(&used).filter(|(_, u)| **u).map(|(a, _)| *a));
-    }
-    r
-}
-
-/// Mean over trips of |E_model(effect) − E_model(nominal)| / |E_measured|.
-fn energy_change(ev: &SimpleEv, trips: &[Trip], effect: &dyn Effect, p: &[f64]) -> f64 {
-    let set: Vec<(&dyn Effect, Vec<f64>)> = vec![(effect, p.to_vec())];
+/// Mean over trips of |E(with) − E(without)| / |E_measured|.
+fn energy_change(with: &Model, without: &Model, trips: &[Trip]) -> f64 {
     let mut acc = 0.0;
     let mut n = 0.0;
     for trip in trips {
@@ -175,9 +96,9 @@ fn energy_change(ev: &SimpleEv, trips: &[Trip], effect: &dyn Effect, p: &[f64]) 
             continue;
         };
         let m: f64 = meas.iter().sum();
-        let with: f64 = trip.model_j(ev, &set).iter().sum();
-        let without: f64 = trip.model_j(ev, &[]).iter().sum();
-        acc += (with - without).abs() / m.abs().max(1.0);
+        let a: f64 = trip.model_j(with).iter().sum();
+        let b: f64 = trip.model_j(without).iter().sum();
+        acc += (a - b).abs() / m.abs().max(1.0);
         n += 1.0;
     }
     if n > 0.0 {
@@ -187,22 +108,22 @@ fn energy_change(ev: &SimpleEv, trips: &[Trip], effect: &dyn Effect, p: &[f64]) 
     }
 }
 
-/// RMS change of the modelled terminal voltage by the effect, relative to the RMS of the
-/// nominal voltage sag R·I.
-fn voltage_change(ev: &SimpleEv, trips: &[Trip], effect: &dyn Effect, p: &[f64]) -> f64 {
-    let set: Vec<(&dyn Effect, Vec<f64>)> = vec![(effect, p.to_vec())];
+/// RMS change of the modelled terminal voltage, relative to the RMS of the nominal voltage
+/// sag R·I.
+fn voltage_change(with: &Model, without: &Model, trips: &[Trip]) -> f64 {
+    let r = without.nominal().battery_resistance_ohm;
     let (mut d2, mut s2) = (0.0, 0.0);
     for trip in trips {
-        let (Some(with), Some(without), Some(i)) = (
-            trip.model_voltage_v(ev, &set),
-            trip.model_voltage_v(ev, &[]),
+        let (Some(a), Some(b), Some(i)) = (
+            trip.model_voltage_v(with),
+            trip.model_voltage_v(without),
             &trip.current_a,
         ) else {
             continue;
         };
-        for k in 0..with.len() {
-            d2 += (with[k] - without[k]).powi(2);
-            s2 += (ev.battery_resistance_ohm * i[k]).powi(2);
+        for k in 0..a.len() {
+            d2 += (a[k] - b[k]).powi(2);
+            s2 += (r * i[k]).powi(2);
         }
     }
     if s2 > 0.0 {
@@ -212,84 +133,29 @@ fn voltage_change(ev: &SimpleEv, trips: &[Trip], effect: &dyn Effect, p: &[f64])
     }
 }
 
-fn voltage_residuals(
-    ev: &SimpleEv,
-    trips: &[Trip],
-    effect: Option<&dyn Effect>,
-    p: &[f64],
-) -> Vec<f64> {
-    let set: Vec<(&dyn Effect, Vec<f64>)> =
-        effect.map(|e| vec![(e, p.to_vec())]).unwrap_or_default();
-    let mut r = Vec::new();
-    for trip in trips {
-        if let Some(steps) = trip.voltage_residual_steps(ev, &set) {
-            r.extend(steps);
-        }
-    }
-    r
+fn mean_abs_trip_error(model: &Model, trips: &[Trip]) -> f64 {
+    crate::measure::compare::compare(model, trips, 1e9)
+        .overall
+        .mean_abs_trip_error_pct
 }
 
-fn mean_abs_trip_error(
-    ev: &SimpleEv,
-    trips: &[Trip],
-    effect: Option<&dyn Effect>,
-    p: &[f64],
-) -> f64 {
-    let set: Vec<(&dyn Effect, Vec<f64>)> =
-        effect.map(|e| vec![(e, p.to_vec())]).unwrap_or_default();
-    let c = crate::measure::compare::compare(ev, trips, &set, 1e9);
-    c.overall.mean_abs_trip_error_pct
+/// The model with one effect at `p` added (the base model when it cannot be built: a SEM
+/// car whose parameters the values would make invalid).
+fn with_one(base: &Model, effect: &'static dyn Effect, p: &[f64]) -> Option<Model> {
+    base.with(&[(effect, p.to_vec())]).ok()
 }
 
-/// Fits one effect alone, with several starts for angles.
-pub fn fit_effect(effect: &dyn Effect, residuals: &dyn Fn(&[f64]) -> Vec<f64>) -> FitResult {
-    crate::measure::fit::fit_params(residuals, &effect.params())
-}
-
-/// Warnings about parameters the data do not determine.
-pub fn identifiability_warnings(effect: &dyn Effect, fit: &FitResult) -> Vec<String> {
-    let spec = effect.params();
-    let mut w = Vec::new();
-    for (j, p) in spec.iter().enumerate() {
-        if fit.at_bound[j] {
-            w.push(format!(
-                "`{}` sits on its bound: the data push it beyond the allowed range",
-                p.name
-            ));
-        }
-        if !fit.sd[j].is_finite() {
-            w.push(format!("`{}` is not identifiable from these data", p.name));
-        }
-        for (i, other) in spec.iter().enumerate().take(j) {
-            let c = fit.correlation[i][j];
-            if c.is_finite() && c.abs() > 0.95 {
-                w.push(format!(
-                    "`{}` and `{}` are correlated ({c:.3}): the data fix a combination, not each one",
-                    other.name, p.name
-                ));
-            }
-        }
-    }
-    if fit.condition > 1e8 {
-        w.push(format!(
-            "ill-conditioned fit (condition number {:.1e})",
-            fit.condition
-        ));
-    }
-    w
-}
-
-/// Ranks every registered effect on the trips.
-pub fn diagnose(ev: &SimpleEv, trips: &[Trip], settings: &DiagnoseSettings) -> Diagnosis {
+/// Ranks every registered effect that applies to the model, each fitted alone on top of the
+/// model's own effects.
+pub fn diagnose(model: &Model, trips: &[Trip], settings: &DiagnoseSettings) -> Diagnosis {
     let wins: Vec<Bins> = trips.iter().map(|t| bins(t, settings.window_s)).collect();
-    let nom = nominal(ev);
-    let e0 = energy_residuals(ev, trips, &wins, None, &[]);
-    let v0 = voltage_residuals(ev, trips, None, &[]);
-    let sse = |r: &[f64]| r.iter().map(|x| x * x).sum::<f64>();
+    let nom = *model.nominal();
+    let e0 = energy_residuals(model, trips, &wins);
+    let v0 = voltage_residuals(model, trips);
     let (sse_e0, sse_v0) = (sse(&e0), sse(&v0));
-    let baseline = mean_abs_trip_error(ev, trips, None, &[]);
+    let baseline = mean_abs_trip_error(model, trips);
     let mut out = Vec::new();
-    for &effect in REGISTRY {
+    for &effect in REGISTRY.iter().filter(|e| e.applies_to(model.kind())) {
         let (n, sse0) = match effect.channel() {
             Channel::Energy => (e0.len(), sse_e0),
             Channel::Voltage => (v0.len(), sse_v0),
@@ -298,30 +164,31 @@ pub fn diagnose(ev: &SimpleEv, trips: &[Trip], settings: &DiagnoseSettings) -> D
         if n <= k + 1 || sse0 <= 0.0 {
             continue;
         }
-        let mut fit = match effect.channel() {
-            Channel::Energy => fit_effect(effect, &|p: &[f64]| {
-                energy_residuals(ev, trips, &wins, Some(effect), p)
-            }),
-            Channel::Voltage => fit_effect(effect, &|p: &[f64]| {
-                voltage_residuals(ev, trips, Some(effect), p)
-            }),
+        let residuals = |p: &[f64]| -> Vec<f64> {
+            let Some(m) = with_one(model, effect, p) else {
+                return vec![f64::MAX.sqrt(); n];
+            };
+            match effect.channel() {
+                Channel::Energy => energy_residuals(&m, trips, &wins),
+                Channel::Voltage => voltage_residuals(&m, trips),
+            }
         };
+        let mut fit = fit_params(residuals, &effect.params());
         crate::effects::normalize_angles(effect, &mut fit.params);
+        let with = with_one(model, effect, &fit.params).unwrap_or_else(|| model.clone());
         let explained = (1.0 - fit.sse / sse0).max(0.0);
         let delta_bic = n as f64 * (sse0 / fit.sse.max(1e-300)).ln() - k as f64 * (n as f64).ln();
         let size = match effect.channel() {
-            Channel::Energy => {
-                energy_change(ev, trips, effect, &fit.params) >= settings.min_energy_change
-            }
+            Channel::Energy => energy_change(&with, model, trips) >= settings.min_energy_change,
             Channel::Voltage => {
-                voltage_change(ev, trips, effect, &fit.params) >= 10.0 * settings.min_energy_change
+                voltage_change(&with, model, trips) >= 10.0 * settings.min_energy_change
             }
         };
         let significant =
             delta_bic > settings.min_delta_bic && explained >= settings.min_explained && size;
         let spec = effect.params();
         let after = match effect.channel() {
-            Channel::Energy => mean_abs_trip_error(ev, trips, Some(effect), &fit.params),
+            Channel::Energy => mean_abs_trip_error(&with, trips),
             Channel::Voltage => baseline,
         };
         out.push(Candidate {

@@ -157,6 +157,46 @@ where
     })
 }
 
+/// Warnings about parameters the data do not determine, named `names[j]`: on a bound, not
+/// identifiable (infinite uncertainty), correlated beyond 0.95, or an ill-conditioned fit.
+pub fn warnings_for(names: &[String], fit: &FitResult) -> Vec<String> {
+    let mut w = Vec::new();
+    for (j, name) in names.iter().enumerate() {
+        if fit.at_bound[j] {
+            w.push(format!(
+                "`{name}` sits on its bound: the data push it beyond the allowed range"
+            ));
+        }
+        if !fit.sd[j].is_finite() {
+            w.push(format!("`{name}` is not identifiable from these data"));
+        }
+        for (i, other) in names.iter().enumerate().take(j) {
+            let c = fit.correlation[i][j];
+            if c.is_finite() && c.abs() > 0.95 {
+                w.push(format!(
+                    "`{other}` and `{name}` are correlated ({c:.3}): the data fix a combination, not each one"
+                ));
+            }
+        }
+    }
+    if fit.condition > 1e8 {
+        w.push(format!(
+            "ill-conditioned fit (condition number {:.1e})",
+            fit.condition
+        ));
+    }
+    w
+}
+
+/// [`warnings_for`] one effect's parameters, named as in its file.
+pub fn identifiability_warnings(
+    effect: &dyn crate::effects::Effect,
+    fit: &FitResult,
+) -> Vec<String> {
+    let names: Vec<String> = effect.params().iter().map(|p| p.name.to_string()).collect();
+    warnings_for(&names, fit)
+}
+
 /// Standard deviations, correlation matrix and condition number from the Jacobian.
 fn uncertainty(jm: &DMatrix<f64>, sse: f64, n: usize) -> (Vec<f64>, Vec<Vec<f64>>, f64) {
     let k = jm.ncols();

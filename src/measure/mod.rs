@@ -157,7 +157,11 @@ pub use telemetry::{
 pub mod calibrate;
 pub mod compare;
 pub mod diagnose;
+pub mod evidence;
 pub mod fit;
 pub mod forward;
+pub mod model;
 pub mod synth;
 pub mod trip;
+
+pub use model::Model;

@@ -26,9 +26,9 @@
 //!
 //! **True battery power** at 10 Hz: every 0.1 s step becomes an [`Interval`] with the true
 //! mean speed, acceleration, climb, compass heading (0 = north, π/2 = east), path curvature,
-//! ambient temperature and the nominal mass, and its energy is
-//! [`interval_energy_j`] of the nominal vehicle with its own effects plus the hidden one —
-//! the same simple-EV model the diagnosis uses. The pack current and terminal voltage follow
+//! ambient temperature and the nominal mass, and its battery power is
+//! [`SimpleEv::interval_power`] of the nominal vehicle with its own effects plus the hidden
+//! one, folded by [`crate::effects::fold`] — the same model the diagnosis uses. The pack current and terminal voltage follow
 //! from V = OCV − (R + ΔR)·I and P = V·I, ΔR from a battery-resistance effect ([`Adjust`]).
 //!
 //! **Logger** (1 Hz): each row is the mean over one logger second, stamped at its middle;
@@ -70,10 +70,10 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
-use crate::effects::{self, Adjust, Effect, EffectSpec, Interval};
+use crate::effects::{self, EffectSpec, Interval};
 use crate::error::{check_non_negative, check_positive, check_range, Error, Result};
+use crate::measure::model::Model;
 use crate::measure::telemetry::{Channel, Telemetry};
-use crate::measure::trip::{interval_energy_j, nominal};
 use crate::vehicle::body::GRAVITY_MPS2;
 use crate::vehicle::SimpleEv;
 
@@ -891,12 +891,9 @@ fn smooth_drive(knots: &[Knot], sigma_s: f64) -> (Vec<f64>, Vec<f64>) {
 pub fn synthesize(ev: &SimpleEv, s: &SynthSettings) -> Result<Vec<SynthTrip>> {
     ev.validate(&ev.name)?;
     s.validate()?;
-    let mut effects: Vec<(&dyn Effect, Vec<f64>)> = Vec::new();
-    for spec in &ev.effects {
-        effects.push(spec.resolve(&ev.name)?);
-    }
+    let mut model = Model::simple(ev.clone())?;
     if let Some(spec) = &s.effect {
-        effects.push(spec.resolve("synth")?);
+        model = model.with(&[spec.resolve("synth")?])?;
     }
     // case-level draws: stream 0
     let mut rng = ChaCha8Rng::seed_from_u64(s.seed);
@@ -911,14 +908,14 @@ pub fn synthesize(ev: &SimpleEv, s: &SynthSettings) -> Result<Vec<SynthTrip>> {
     ambient.shuffle(&mut rng);
     let durations: Vec<f64> = (0..n).map(|_| uniform(&mut rng, s.duration_s)).collect();
     (0..n)
-        .map(|k| synthesize_trip(ev, s, &effects, k, ambient[k], durations[k]))
+        .map(|k| synthesize_trip(ev, s, &model, k, ambient[k], durations[k]))
         .collect()
 }
 
 fn synthesize_trip(
     ev: &SimpleEv,
     s: &SynthSettings,
-    effects: &[(&dyn Effect, Vec<f64>)],
+    model: &Model,
     k: usize,
     ambient_c: f64,
     target_s: f64,
@@ -945,7 +942,6 @@ fn synthesize_trip(
         )));
     }
     let steps_per_row = (1.0 / STEP_S).round() as usize;
-    let nom = nominal(ev);
 
     // the twin at 10 Hz, averaged per logger second
     let mut row_power = vec![0.0; rows];
@@ -977,14 +973,14 @@ fn synthesize_trip(
                 heading_rad: psi,
                 curvature_1pm: kappa,
                 ambient_c,
+                battery_temp_c: ambient_c,
                 mass_kg: ev.mass_kg,
+                trip_time_s: (step as f64 + 0.5) * STEP_S,
+                known_aux_w: 0.0,
             };
-            let e = interval_energy_j(ev, &nom, effects, &iv);
-            let p = e / STEP_S;
-            let mut adj = Adjust::default();
-            for (eff, par) in effects {
-                eff.apply(par, &iv, &nom, &mut adj);
-            }
+            let adj = model.adjust(&iv);
+            let p = ev.interval_power(&iv, &adj).powers.battery_w;
+            let e = p * STEP_S;
             let r = ev.battery_resistance_ohm + adj.battery_resistance_ohm;
             let ocv = ev.battery_ocv_v;
             let Some(current) = crate::vehicle::simple_ev::ocv_r_current_a(ocv, r, p) else {
@@ -1147,14 +1143,15 @@ mod tests {
                 t.duration_s
             );
             // logged energy (trapezoid of the 1 s means) against the truth
-            let trip = Trip::from_telemetry(tel, ev.mass_kg).unwrap();
+            let model = Model::simple(ev.clone()).unwrap();
+            let trip = Trip::from_telemetry(tel, &model, &[]).unwrap();
             let logged: f64 = trip.measured_j.as_ref().unwrap().iter().sum();
             assert!(
                 (logged / t.energy_j - 1.0).abs() < 0.005,
                 "{logged} vs {}",
                 t.energy_j
             );
-            let model: f64 = trip.model_j(&ev, &[]).iter().sum();
+            let model: f64 = trip.model_j(&model).iter().sum();
             assert!(
                 (model / logged - 1.0).abs() < 0.01,
                 "model {model} vs logged {logged}"
@@ -1277,7 +1274,10 @@ mod tests {
     #[test]
     fn defaults_resolve_for_every_effect_and_params_override() {
         let ev = minibus();
-        for e in crate::effects::REGISTRY {
+        for e in crate::effects::REGISTRY
+            .iter()
+            .filter(|e| e.applies_to(crate::effects::ModelKind::SimpleEv))
+        {
             let spec = default_effect(e.name(), &ev).unwrap();
             spec.resolve("t").unwrap();
         }

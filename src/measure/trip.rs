@@ -1,26 +1,52 @@
-//! A logged trip as the energy model sees it: per-interval kinematics and the measured
-//! battery energy, and the simple-EV model of that energy with any set of effects.
+//! A logged trip as the energy model sees it: per-interval kinematics, the known loads and the
+//! measured battery energy; the model of that energy is [`Model::interval_energy_j`].
 //!
 //! Interval k runs from sample k to k + 1 (docs/measurement.md):
 //! v̄ = (v_k + v_k+1)/2, a = Δv/Δt, Δs = v̄·Δt, Δh from the (corrected) elevation, heading
 //! from the positions when logged (immune to heading resets) or the heading channel, and
-//! curvature κ = Δψ/Δs smoothed over distance. The measured energy of the interval is the
-//! trapezoid of the logged battery power (or V·I).
+//! curvature κ = Δψ/Δs smoothed over distance. The measured energy of the
+//! interval is the trapezoid of the logged battery power (or V·I; for a SEM car whose logger
+//! records the current only, V_model(I)·I). Known auxiliary loads are the logged
+//! `*_power_w` channels of the mapping's `[extra]` table (heater, A/C), each the trapezoid
+//! mean of the interval.
 //!
-//! Model (the hidden-effects-dev nominal model, with an effect [`Adjust`]):
-//!
-//! ```text
-//! F = F_roll + F_aero + (m·(1 + f_rot) + Δm)·a + ΔF      (F_roll + F_aero → f0 + f1·v + f2·v² with road_load)
-//! P_wheel = F·v̄ + (m + Δm)·g·Δh/Δt
-//! P_batt = P_wheel/(η_d·k_d)  (P_wheel > 0),  P_wheel·η_r·k_r  (else)  + P_aux + ΔP_aux
-//! V = OCV − (R + ΔR)·I
-//! ```
+//! The trip mass is a trip-level parameter ([`TripMass`]): the model's nominal mass, a
+//! logged `mass_kg` channel, a value from a trip table, or one fitted with a prior
+//! (docs/measurement.md, "Trip-level parameters"). It is kept apart from the global
+//! parameters of the vehicle (C_rr, C_dA, efficiencies) that the effects change.
 
-use crate::effects::{Adjust, Effect, Interval, Nominal};
+use serde::Serialize;
+
+use crate::effects::Interval;
 use crate::error::{Error, Result};
+use crate::measure::model::Model;
 use crate::measure::telemetry::Telemetry;
-use crate::vehicle::body::GRAVITY_MPS2;
-use crate::vehicle::SimpleEv;
+
+/// Where the mass of a trip comes from.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[serde(rename_all = "snake_case", tag = "source", content = "mass_kg")]
+pub enum TripMass {
+    /// The vehicle's nominal mass.
+    Nominal(f64),
+    /// A logged `mass_kg` channel (per sample; the median is given here).
+    Logged(f64),
+    /// A trip table (`--trip-table`).
+    Table(f64),
+    /// Fitted per trip with a prior around the nominal mass.
+    Fitted(f64),
+}
+
+impl TripMass {
+    /// The mass [kg].
+    pub fn kg(&self) -> f64 {
+        match *self {
+            TripMass::Nominal(m)
+            | TripMass::Logged(m)
+            | TripMass::Table(m)
+            | TripMass::Fitted(m) => m,
+        }
+    }
+}
 
 /// A trip ready for comparison and diagnosis.
 #[derive(Debug, Clone)]
@@ -32,26 +58,15 @@ pub struct Trip {
     pub s_start_m: Vec<f64>,
     /// Measured battery energy of each interval [J] (None when the log has no power).
     pub measured_j: Option<Vec<f64>>,
+    /// Whether the measured energy uses the model's voltage (a log with current only).
+    pub voltage_from_model: bool,
     /// Mean measured current [A] and voltage [V] of each interval, when logged.
     pub current_a: Option<Vec<f64>>,
     pub voltage_v: Option<Vec<f64>>,
-}
-
-/// Effects with their parameter values.
-pub type EffectSet<'a> = [(&'a dyn Effect, Vec<f64>)];
-
-/// The nominal values effects are told about.
-pub fn nominal(ev: &SimpleEv) -> Nominal {
-    Nominal {
-        mass_kg: ev.mass_kg,
-        cda_m2: ev.cda_m2,
-        crr: ev.crr,
-        air_density_kg_m3: ev.air_density_kg_m3,
-        aux_power_w: ev.aux_power_w,
-        drive_efficiency: ev.drive_efficiency,
-        regen_efficiency: ev.regen_efficiency,
-        battery_resistance_ohm: ev.battery_resistance_ohm,
-    }
+    /// The logged channels used as known auxiliary loads (`*_power_w`).
+    pub known_loads: Vec<String>,
+    /// The trip's mass and where it comes from.
+    pub mass: TripMass,
 }
 
 fn wrap_pi(a: f64) -> f64 {
@@ -64,10 +79,43 @@ fn wrap_pi(a: f64) -> f64 {
     }
 }
 
+/// Whether an extra channel is an auxiliary load: its name ends in `_power_w`.
+pub fn is_known_load(name: &str) -> bool {
+    name.ends_with("_power_w")
+}
+
+/// Heading at each row [rad]: from the positions when logged, else the heading channel.
+fn headings(tel: &Telemetry) -> Vec<f64> {
+    let n = tel.len();
+    let (Some(lat), Some(lon)) = (&tel.lat_deg, &tel.lon_deg) else {
+        return match &tel.heading_deg {
+            Some(hd) => hd.iter().map(|d| d.to_radians()).collect(),
+            None => vec![0.0; n],
+        };
+    };
+    let lat0 = lat[0].to_radians();
+    let mut h = vec![0.0; n];
+    let mut last = tel
+        .heading_deg
+        .as_ref()
+        .map_or(0.0, |hd| hd[0].to_radians());
+    for k in 0..n - 1 {
+        let dy = (lat[k + 1] - lat[k]).to_radians() * 6_371_000.0;
+        let dx = (lon[k + 1] - lon[k]).to_radians() * 6_371_000.0 * lat0.cos();
+        if dx * dx + dy * dy > 0.25 {
+            last = dx.atan2(dy); // compass: 0 = north, π/2 = east
+        }
+        h[k] = last;
+    }
+    h[n - 1] = last;
+    h
+}
+
 impl Trip {
-    /// Builds the intervals of a (corrected) log for a vehicle of nominal mass `mass_kg`
-    /// (a logged `mass_kg` channel overrides it per sample).
-    pub fn from_telemetry(tel: &Telemetry, mass_kg: f64) -> Result<Trip> {
+    /// Builds the intervals of a (corrected) log for `model` (its nominal mass unless the
+    /// log has a `mass_kg` channel), with every `*_power_w` extra channel in `known_loads`
+    /// as a known auxiliary load.
+    pub fn from_telemetry(tel: &Telemetry, model: &Model, known_loads: &[String]) -> Result<Trip> {
         let n = tel.time_s.len();
         if n < 3 {
             return Err(Error::Simulation(format!(
@@ -75,71 +123,68 @@ impl Trip {
                 tel.name
             )));
         }
-        // heading: from positions when logged (lat/lon are smooth), else the heading channel
-        let heading: Vec<f64> = match (&tel.lat_deg, &tel.lon_deg) {
-            (Some(lat), Some(lon)) => {
-                let lat0 = lat[0].to_radians();
-                let mut h = vec![0.0; n];
-                let mut last = tel
-                    .heading_deg
-                    .as_ref()
-                    .map_or(0.0, |hd| hd[0].to_radians());
-                for k in 0..n - 1 {
-                    let dy = (lat[k + 1] - lat[k]).to_radians() * 6_371_000.0;
-                    let dx = (lon[k + 1] - lon[k]).to_radians() * 6_371_000.0 * lat0.cos();
-                    if dx * dx + dy * dy > 0.25 {
-                        last = dx.atan2(dy); // compass: 0 = north, π/2 = east
-                    }
-                    h[k] = last;
-                }
-                h[n - 1] = last;
-                h
-            }
-            _ => match &tel.heading_deg {
-                Some(hd) => hd.iter().map(|d| d.to_radians()).collect(),
-                None => vec![0.0; n],
-            },
-        };
+        let heading = headings(tel);
         let elev = tel.elevation_m.clone().unwrap_or_else(|| vec![0.0; n]);
-        let power = tel.terminal_power_w();
+        let mean = |c: &[f64], k: usize| 0.5 * (c[k] + c[k + 1]);
+        let loads: Vec<&Vec<f64>> = known_loads
+            .iter()
+            .filter_map(|name| tel.extra.get(name))
+            .collect();
+        let battery_temp = tel.extra.get("battery_temp_c");
+        let mass = match crate::measure::corrections::trip_mass_kg(tel) {
+            Some(m) => TripMass::Logged(m),
+            None => TripMass::Nominal(model.mass_kg()),
+        };
         let mut intervals = Vec::with_capacity(n - 1);
         let (mut t_start, mut s_start) = (Vec::with_capacity(n - 1), Vec::with_capacity(n - 1));
-        let mut measured = power.as_ref().map(|_| Vec::with_capacity(n - 1));
         let mut s = 0.0;
         for k in 0..n - 1 {
             let dt = tel.time_s[k + 1] - tel.time_s[k];
-            let v = 0.5 * (tel.speed_mps[k] + tel.speed_mps[k + 1]);
-            let ds = v * dt;
+            let mut iv = Interval::from_speeds(
+                dt,
+                tel.speed_mps[k],
+                tel.speed_mps[k + 1],
+                elev[k + 1] - elev[k],
+                tel.mass_kg.as_ref().map_or(mass.kg(), |m| mean(m, k)),
+            );
             let dpsi = wrap_pi(heading[k + 1] - heading[k]);
-            let psi = heading[k] + 0.5 * dpsi;
-            intervals.push(Interval {
-                dt_s: dt,
-                speed_mps: v,
-                accel_mps2: (tel.speed_mps[k + 1] - tel.speed_mps[k]) / dt,
-                ds_m: ds,
-                dh_m: elev[k + 1] - elev[k],
-                heading_rad: psi,
-                curvature_1pm: if ds > 0.5 { dpsi / ds } else { 0.0 },
-                ambient_c: tel
-                    .ambient_temp_c
-                    .as_ref()
-                    .map_or(20.0, |t| 0.5 * (t[k] + t[k + 1])),
-                mass_kg: tel
-                    .mass_kg
-                    .as_ref()
-                    .map_or(mass_kg, |m| 0.5 * (m[k] + m[k + 1])),
-            });
-            if let (Some(m), Some(p)) = (measured.as_mut(), power.as_ref()) {
-                m.push(0.5 * (p[k] + p[k + 1]) * dt);
-            }
+            iv.heading_rad = heading[k] + 0.5 * dpsi;
+            iv.curvature_1pm = if iv.ds_m > 0.5 { dpsi / iv.ds_m } else { 0.0 };
+            iv.ambient_c = tel.ambient_temp_c.as_ref().map_or(20.0, |t| mean(t, k));
+            iv.battery_temp_c = battery_temp.map_or(iv.ambient_c, |t| mean(t, k));
+            iv.known_aux_w = loads.iter().map(|c| mean(c, k).max(0.0)).sum();
+            iv.trip_time_s = tel.time_s[k] + 0.5 * dt - tel.time_s[0];
+            intervals.push(iv);
             t_start.push(tel.time_s[k]);
             s_start.push(s);
-            s += ds;
+            s += iv.ds_m;
         }
         smooth_curvature(&mut intervals, 10.0);
-        let mean_pair = |c: &Option<Vec<f64>>| {
-            c.as_ref()
-                .map(|v| (0..n - 1).map(|k| 0.5 * (v[k] + v[k + 1])).collect())
+        let mean_pair =
+            |c: &Option<Vec<f64>>| c.as_ref().map(|v| (0..n - 1).map(|k| mean(v, k)).collect());
+        let current: Option<Vec<f64>> = mean_pair(&tel.battery_current_a);
+        let voltage: Option<Vec<f64>> = mean_pair(&tel.battery_voltage_v);
+        let (measured, voltage_from_model) = match (tel.terminal_power_w(), &tel.battery_current_a)
+        {
+            (Some(p), _) => (
+                Some(
+                    (0..n - 1)
+                        .map(|k| mean(&p, k) * intervals[k].dt_s)
+                        .collect(),
+                ),
+                false,
+            ),
+            (None, Some(i)) if model.scores_current_only() => {
+                let e = (0..n - 1)
+                    .map(|k| {
+                        let iv = &intervals[k];
+                        let p = |j: usize| model.terminal_voltage_v(iv, i[j]) * i[j];
+                        0.5 * (p(k) + p(k + 1)) * iv.dt_s
+                    })
+                    .collect();
+                (Some(e), true)
+            }
+            _ => (None, false),
         };
         Ok(Trip {
             name: tel.name.clone(),
@@ -147,9 +192,25 @@ impl Trip {
             t_start_s: t_start,
             s_start_m: s_start,
             measured_j: measured,
-            current_a: mean_pair(&tel.battery_current_a),
-            voltage_v: mean_pair(&tel.battery_voltage_v),
+            voltage_from_model,
+            current_a: current,
+            voltage_v: voltage,
+            known_loads: known_loads
+                .iter()
+                .filter(|n| tel.extra.contains_key(*n))
+                .cloned()
+                .collect(),
+            mass,
         })
+    }
+
+    /// The trip with a mass of its own (a trip table, a fitted payload) for every interval.
+    pub fn with_mass(mut self, mass: TripMass) -> Trip {
+        for iv in &mut self.intervals {
+            iv.mass_kg = mass.kg();
+        }
+        self.mass = mass;
+        self
     }
 
     /// Duration [s].
@@ -163,42 +224,35 @@ impl Trip {
     }
 
     /// Model energy of every interval [J].
-    pub fn model_j(&self, ev: &SimpleEv, effects: &EffectSet) -> Vec<f64> {
-        let nom = nominal(ev);
+    pub fn model_j(&self, model: &Model) -> Vec<f64> {
         self.intervals
             .iter()
-            .map(|iv| interval_energy_j(ev, &nom, effects, iv))
+            .map(|iv| model.interval_energy_j(iv))
             .collect()
     }
 
     /// Model terminal voltage of every interval at the measured current [V].
-    pub fn model_voltage_v(&self, ev: &SimpleEv, effects: &EffectSet) -> Option<Vec<f64>> {
+    pub fn model_voltage_v(&self, model: &Model) -> Option<Vec<f64>> {
         let current = self.current_a.as_ref()?;
-        let nom = nominal(ev);
         Some(
             self.intervals
                 .iter()
                 .zip(current)
-                .map(|(iv, &i)| {
-                    let mut adj = Adjust::default();
-                    for (e, p) in effects {
-                        e.apply(p, iv, &nom, &mut adj);
-                    }
-                    ev.battery_ocv_v - (ev.battery_resistance_ohm + adj.battery_resistance_ohm) * i
-                })
+                .map(|(iv, &i)| model.terminal_voltage_v(iv, i))
                 .collect(),
         )
     }
-}
 
-impl Trip {
     /// First differences of the terminal-voltage residual, (V_meas − V_model)_k+1 − (…)_k.
     /// Differencing removes the slow drift of the open-circuit voltage with SoC (which the
     /// constant-OCV model lacks), leaving −ΔR·ΔI: the resistance shows in how the voltage
     /// follows changes of current.
-    pub fn voltage_residual_steps(&self, ev: &SimpleEv, effects: &EffectSet) -> Option<Vec<f64>> {
+    pub fn voltage_residual_steps(&self, model: &Model) -> Option<Vec<f64>> {
+        if self.voltage_from_model {
+            return None;
+        }
         let v = self.voltage_v.as_ref()?;
-        let m = self.model_voltage_v(ev, effects)?;
+        let m = self.model_voltage_v(model)?;
         let r: Vec<f64> = v.iter().zip(&m).map(|(a, b)| a - b).collect();
         Some(r.windows(2).map(|w| w[1] - w[0]).collect())
     }
@@ -233,38 +287,4 @@ fn smooth_curvature(iv: &mut [Interval], sigma_m: f64) {
             iv[j].curvature_1pm = num / den;
         }
     }
-}
-
-/// Battery energy of one interval [J] for the simple EV with effects.
-#[inline]
-pub fn interval_energy_j(ev: &SimpleEv, nom: &Nominal, effects: &EffectSet, iv: &Interval) -> f64 {
-    let mut adj = Adjust::default();
-    for (e, p) in effects {
-        e.apply(p, iv, nom, &mut adj);
-    }
-    let v = iv.speed_mps;
-    let m = iv.mass_kg + adj.mass_kg;
-    let cos = if iv.ds_m > 0.0 {
-        (1.0 - (iv.dh_m / iv.ds_m).clamp(-0.5, 0.5).powi(2)).sqrt()
-    } else {
-        1.0
-    };
-    let resist = if v > 0.0 {
-        match adj.road_load {
-            Some([f0, f1, f2]) => f0 + f1 * v + f2 * v * v,
-            None => {
-                m * GRAVITY_MPS2 * ev.crr * cos + 0.5 * ev.air_density_kg_m3 * ev.cda_m2 * v * v
-            }
-        }
-    } else {
-        0.0
-    };
-    let inertia = (iv.mass_kg * (1.0 + ev.rotating_mass_factor) + adj.mass_kg) * iv.accel_mps2;
-    let wheel_w = (resist + inertia + adj.force_n) * v + m * GRAVITY_MPS2 * iv.dh_m / iv.dt_s;
-    let dc = if wheel_w > 0.0 {
-        wheel_w / (ev.drive_efficiency * adj.drive_efficiency_factor)
-    } else {
-        wheel_w * ev.regen_efficiency * adj.regen_efficiency_factor
-    };
-    (dc + ev.aux_power_w + adj.aux_w) * iv.dt_s
 }

@@ -16,10 +16,11 @@
 
 use std::path::Path;
 
+use crate::effects::{Adjust, Interval};
 use crate::error::{Error, Result};
 use crate::io::csv::NumericCsv;
 use crate::track::Track;
-use crate::vehicle::body::GRAVITY_MPS2;
+use crate::vehicle::sem_car::PackPoint;
 use crate::vehicle::{SemCar, SimpleEv, Vehicle};
 
 use super::ledger::{Flow, Ledger};
@@ -242,46 +243,26 @@ pub fn simulate_backward(
     })
 }
 
-struct Interval {
-    dt: f64,
-    v_mean: f64,
-    a: f64,
-    ds: f64,
-    dh: f64,
-    cos_grade: f64,
-    curvature: f64,
-}
-
+/// The intervals of a trace on a road, for a vehicle of mass `mass_kg` (docs/model.md §11).
 fn intervals<'a>(
     trace: &'a SpeedTrace,
     road: &'a Track,
+    mass_kg: f64,
 ) -> impl Iterator<Item = (usize, Interval)> + 'a {
     let mut s = 0.0;
     (0..trace.time_s.len() - 1).map(move |k| {
         let dt = trace.time_s[k + 1] - trace.time_s[k];
         let (v0, v1) = (trace.speed_mps[k], trace.speed_mps[k + 1]);
-        let v_mean = 0.5 * (v0 + v1);
-        let ds = v_mean * dt;
         let p0 = road.at(s);
+        let ds = 0.5 * (v0 + v1) * dt;
         let dh = road.elevation_m(s + ds) - p0.elevation_m;
-        let sin = if ds > 1e-9 {
-            (dh / ds).clamp(-0.5, 0.5)
-        } else {
-            0.0
-        };
         s += ds;
-        (
-            k,
-            Interval {
-                dt,
-                v_mean,
-                a: (v1 - v0) / dt,
-                ds,
-                dh,
-                cos_grade: (1.0 - sin * sin).sqrt(),
-                curvature: p0.curvature_1pm,
-            },
-        )
+        let iv = Interval {
+            curvature_1pm: p0.curvature_1pm,
+            trip_time_s: trace.time_s[k] + 0.5 * dt - trace.time_s[0],
+            ..Interval::from_speeds(dt, v0, v1, dh, mass_kg)
+        };
+        (k, iv)
     })
 }
 
@@ -378,17 +359,11 @@ fn backward_simple(
     let mut violations = Vec::new();
     let mut undeliverable = Occurrences::default();
     let mut empty = Occurrences::default();
-    for (k, iv) in intervals(trace, road) {
-        let moving = iv.v_mean > 0.0;
-        let rolling = if moving {
-            m * GRAVITY_MPS2 * ev.crr * iv.cos_grade
-        } else {
-            0.0
-        };
-        let aero = 0.5 * ev.air_density_kg_m3 * ev.cda_m2 * iv.v_mean * iv.v_mean;
-        let grade_work = m * GRAVITY_MPS2 * iv.dh;
-        let wheel_w = (rolling + aero + m_eff * iv.a) * iv.v_mean + grade_work / iv.dt;
-        let p = ev.powers(wheel_w);
+    for (k, iv) in intervals(trace, road, m) {
+        let ip = ev.interval_power(&iv, &Adjust::default());
+        let (rolling, aero, p) = (ip.rolling_n, ip.aero_n, ip.powers);
+        let wheel_w = p.wheel_w;
+        let grade_work = ip.climb_w * iv.dt_s;
         let ib = match ev.battery_current_a(p.battery_w) {
             Some(i) => i,
             None => {
@@ -397,20 +372,20 @@ fn backward_simple(
             }
         };
         max_ib = max_ib.max(ib);
-        let dt = iv.dt;
+        let dt = iv.dt_s;
         l.add(Flow::BatteryTerminal, p.battery_w * dt);
         l.add(Flow::BatteryChemical, ev.battery_ocv_v * ib * dt);
         l.add(
             Flow::BatteryInternal,
             (ev.battery_ocv_v * ib - p.battery_w) * dt,
         );
-        l.add(Flow::Rolling, rolling * iv.ds);
-        l.add(Flow::Aero, aero * iv.ds);
+        l.add(Flow::Rolling, rolling * iv.ds_m);
+        l.add(Flow::Aero, aero * iv.ds_m);
         l.add(Flow::GradeWork, grade_work);
         l.add(Flow::Drivetrain, p.drive_loss_w * dt);
         l.add(Flow::RegenLoss, p.regen_loss_w * dt);
         l.add(Flow::Aux, ev.aux_power_w * dt);
-        s += iv.ds;
+        s += iv.ds_m;
         dpe += grade_work;
         soc -= ib * dt / (3600.0 * ev.battery_capacity_ah);
         if soc < 0.0 {
@@ -421,7 +396,7 @@ fn backward_simple(
                 time_s: trace.time_s[k + 1],
                 distance_m: s,
                 speed_mps: trace.speed_mps[k + 1],
-                accel_mps2: iv.a,
+                accel_mps2: iv.accel_mps2,
                 elevation_m: road.elevation_m(s),
                 throttle: 0.0,
                 duty: 0.0,
@@ -438,14 +413,18 @@ fn backward_simple(
                 battery_voltage_v: ev.battery_ocv_v - ev.battery_resistance_ohm * ib,
                 battery_power_w: p.battery_w,
                 soc,
-                drive_force_n: if iv.v_mean > 0.0 {
-                    wheel_w / iv.v_mean
+                drive_force_n: if iv.speed_mps > 0.0 {
+                    wheel_w / iv.speed_mps
                 } else {
                     0.0
                 },
                 rolling_force_n: rolling,
                 aero_force_n: aero,
-                grade_force_n: if iv.ds > 0.0 { grade_work / iv.ds } else { 0.0 },
+                grade_force_n: if iv.ds_m > 0.0 {
+                    grade_work / iv.ds_m
+                } else {
+                    0.0
+                },
                 cornering_force_n: 0.0,
                 energy: l,
             });
@@ -487,11 +466,6 @@ fn backward_sem(
 ) -> (Summary, Trace) {
     let m = car.body.mass_kg();
     let m_eff = car.engaged_mass_kg();
-    let n = car.motor_count();
-    let mo = &car.motor;
-    let g = car.transmission.ratio();
-    let eta_g = car.transmission.efficiency;
-    let r = car.body.wheel_radius_m;
     let b = &car.battery;
     let mut l = Ledger::default();
     let mut out = Trace::default();
@@ -504,75 +478,36 @@ fn backward_sem(
     let mut empty = Occurrences::default();
     let mut first_over = 0.0;
     let mut ib_prev = 0.0;
-    for (k, iv) in intervals(trace, road) {
-        let v = iv.v_mean;
-        let road_load = car.body.road_load(v, 0.0, iv.cos_grade, iv.curvature);
-        let grade_work = m * GRAVITY_MPS2 * iv.dh;
-        let f_wheel = road_load.rolling_n
-            + road_load.aero_n
-            + road_load.cornering_n
-            + m_eff * iv.a
-            + if iv.ds > 0.0 { grade_work / iv.ds } else { 0.0 };
-        let dt = iv.dt;
-        let mut row_vals = (0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0);
-        let (p_batt, ib, vb) = if f_wheel > 0.0 && v > 0.0 {
-            let torque = f_wheel * r / (n * g * eta_g);
-            let omega = g * v / r;
-            let i = mo.current_from_torque_a(torque);
-            let vm = mo.terminal_voltage_v(i, omega);
-            let p_m = n * vm * i;
-            let mut vb = b.terminal_voltage_v(soc, v_rc, ib_prev);
-            let mut p_b = p_m;
-            let mut ib = 0.0;
-            let mut h = 0.0;
-            for _ in 0..3 {
-                h = (vm / vb / car.controller.duty_max).min(1.0);
-                let eta = car.controller.efficiency(i, h);
-                p_b = p_m / eta;
-                ib = match b.current_for_power_a(soc, v_rc, p_b) {
-                    Some(i) => i,
-                    None => {
-                        undeliverable += 1;
-                        p_b / vb
-                    }
-                };
-                vb = b.terminal_voltage_v(soc, v_rc, ib);
-            }
-            if vm > vb * car.controller.duty_max * (1.0 + 1e-9) {
-                if over_throttle == 0 {
-                    first_over = trace.time_s[k];
-                }
-                over_throttle += 1;
-            }
-            l.add(Flow::MotorCopper, n * mo.resistance_ohm * i * i * dt);
-            l.add(Flow::MotorNoLoad, n * mo.friction_torque_nm() * omega * dt);
-            l.add(Flow::Drivetrain, n * torque * omega * (1.0 - eta_g) * dt);
-            l.add(Flow::Controller, (p_b - p_m) * dt);
-            row_vals = (
-                h,
-                h * car.controller.duty_max,
-                omega,
-                i,
-                torque,
-                p_m / p_b,
-                ib,
-                f_wheel,
-            );
-            (p_b, ib, vb)
-        } else {
-            // freewheeling; any force deficit is braking
-            if f_wheel < 0.0 {
-                l.add(Flow::Brake, -f_wheel * iv.ds);
-            }
-            (0.0, 0.0, b.terminal_voltage_v(soc, v_rc, 0.0))
+    for (k, iv) in intervals(trace, road, m) {
+        let pack = PackPoint {
+            soc,
+            v_rc_v: v_rc,
+            previous_current_a: ib_prev,
         };
+        let p = car.interval_power(&iv, &Adjust::default(), &pack);
+        let dt = iv.dt_s;
+        if p.over_throttle {
+            if over_throttle == 0 {
+                first_over = trace.time_s[k];
+            }
+            over_throttle += 1;
+        }
+        undeliverable += usize::from(p.undeliverable);
+        l.add(Flow::MotorCopper, p.copper_w * dt);
+        l.add(Flow::MotorNoLoad, p.no_load_w * dt);
+        l.add(Flow::Drivetrain, p.gear_w * dt);
+        l.add(Flow::Controller, p.controller_w * dt);
+        l.add(Flow::Brake, p.brake_w * dt);
+        let (p_batt, ib, vb) = (p.battery_w, p.battery_current_a, p.battery_voltage_v);
+        let grade_work = p.climb_w * dt;
+        let road_load = p.road;
         let th = b.thevenin(soc, v_rc, ib);
         l.add(Flow::BatteryTerminal, p_batt * dt);
         l.add(Flow::BatteryChemical, th.ocv_v * ib * dt);
         l.add(Flow::BatteryInternal, (th.ocv_v * ib - p_batt) * dt);
-        l.add(Flow::Rolling, road_load.rolling_n * iv.ds);
-        l.add(Flow::Aero, road_load.aero_n * iv.ds);
-        l.add(Flow::Cornering, road_load.cornering_n * iv.ds);
+        l.add(Flow::Rolling, road_load.rolling_n * iv.ds_m);
+        l.add(Flow::Aero, road_load.aero_n * iv.ds_m);
+        l.add(Flow::Cornering, road_load.cornering_n * iv.ds_m);
         l.add(Flow::GradeWork, grade_work);
         max_ib = max_ib.max(ib);
         min_cell_v = min_cell_v.min(vb / b.series_cells);
@@ -582,30 +517,38 @@ fn backward_sem(
         }
         v_rc += b.v_rc_rate_v_per_s(ib, v_rc) * dt;
         ib_prev = ib;
-        s += iv.ds;
+        s += iv.ds_m;
         dpe += grade_work;
         if opts.record_trace {
             out.rows.push(TraceRow {
                 time_s: trace.time_s[k + 1],
                 distance_m: s,
                 speed_mps: trace.speed_mps[k + 1],
-                accel_mps2: iv.a,
+                accel_mps2: iv.accel_mps2,
                 elevation_m: road.elevation_m(s),
-                throttle: row_vals.0,
-                duty: row_vals.1,
-                motor_speed_rad_s: row_vals.2,
-                motor_current_a: row_vals.3,
-                motor_torque_nm: row_vals.4,
-                engaged: row_vals.3 > 0.0,
-                controller_efficiency: row_vals.5,
-                battery_current_a: row_vals.6,
+                throttle: p.throttle,
+                duty: p.duty,
+                motor_speed_rad_s: p.motor_speed_rad_s,
+                motor_current_a: p.motor_current_a,
+                motor_torque_nm: p.motor_torque_nm,
+                engaged: p.motor_current_a > 0.0,
+                controller_efficiency: p.controller_efficiency,
+                battery_current_a: ib,
                 battery_voltage_v: vb,
                 battery_power_w: p_batt,
                 soc,
-                drive_force_n: row_vals.7,
+                drive_force_n: if p.motor_current_a > 0.0 {
+                    p.wheel_force_n
+                } else {
+                    0.0
+                },
                 rolling_force_n: road_load.rolling_n,
                 aero_force_n: road_load.aero_n,
-                grade_force_n: if iv.ds > 0.0 { grade_work / iv.ds } else { 0.0 },
+                grade_force_n: if iv.ds_m > 0.0 {
+                    grade_work / iv.ds_m
+                } else {
+                    0.0
+                },
                 cornering_force_n: road_load.cornering_n,
                 energy: l,
             });

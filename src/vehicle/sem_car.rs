@@ -18,9 +18,10 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::effects::{Adjust, Interval};
 use crate::error::Result;
 use crate::vehicle::battery::{Battery, BatteryParams};
-use crate::vehicle::body::Body;
+use crate::vehicle::body::{Body, RoadLoad, GRAVITY_MPS2};
 use crate::vehicle::controller::{Controller, ControllerParams};
 use crate::vehicle::freewheel::Freewheel;
 use crate::vehicle::motor::{DcMotor, DrivenLine, MotorModel};
@@ -45,6 +46,10 @@ pub struct SemCarParams {
     pub freewheel: Freewheel,
     pub controller: ControllerParams,
     pub battery: BatteryParams,
+    /// Effects the measurement code applies on top of the car (docs/measurement.md), e.g. an
+    /// idle draw fitted by `ecotwin calibrate`; the forward simulation does not model them.
+    #[serde(default, skip_serializing_if = "Vec::is_empty", rename = "effect")]
+    pub effects: Vec<crate::effects::EffectSpec>,
 }
 
 /// Validated SEM car.
@@ -117,7 +122,162 @@ pub struct FreeRotor {
     pub int_omega_current: f64,
 }
 
+/// The pack's state at the start of an interval: SoC, the RC voltage of a cell [V] and the
+/// previous interval's pack current [A] (the first guess of the voltage).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct PackPoint {
+    pub soc: f64,
+    pub v_rc_v: f64,
+    pub previous_current_a: f64,
+}
+
+/// Every power of one interval of a speed trace [W] (forces [N]), from
+/// [`SemCar::interval_power`].
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct SemIntervalPower {
+    /// Road load at the interval's mean speed (grade as climb power instead).
+    pub road: RoadLoad,
+    /// Hill-climb power m·g·Δh/Δt [W].
+    pub climb_w: f64,
+    /// Wheel force F_wheel [N].
+    pub wheel_force_n: f64,
+    /// Throttle h and duty, motor speed [rad/s], armature current [A] and torque [N·m] of
+    /// one motor, controller efficiency (1 when freewheeling).
+    pub throttle: f64,
+    pub duty: f64,
+    pub motor_speed_rad_s: f64,
+    pub motor_current_a: f64,
+    pub motor_torque_nm: f64,
+    pub controller_efficiency: f64,
+    /// Losses of all motors, the gears and the controller, and the brake [W].
+    pub copper_w: f64,
+    pub no_load_w: f64,
+    pub gear_w: f64,
+    pub controller_w: f64,
+    pub brake_w: f64,
+    /// Auxiliary (idle, logged) power drawn from the pack [W].
+    pub aux_w: f64,
+    /// Battery terminal power, current and voltage.
+    pub battery_w: f64,
+    pub battery_current_a: f64,
+    pub battery_voltage_v: f64,
+    /// The motors need more than full duty (the trace cannot be driven here).
+    pub over_throttle: bool,
+    /// The pack cannot deliver the power (the current falls back to P/V).
+    pub undeliverable: bool,
+}
+
 impl SemCar {
+    /// The one power function of an interval of a speed trace (backward mode, docs/model.md
+    /// §11), with the changes `adj` of effects and the pack at `pack`:
+    ///
+    /// ```text
+    /// F = F_roll + F_aero + F_corner (at mass m + Δm) + (m_eff + Δm)·a + ΔF + (m + Δm)·g·Δh/Δs
+    /// F > 0, v̄ > 0:  T = F·r/(n·G·η_g),  ω = G·v̄/r,  I_m = T/k + I_0,  V_m = R·I_m + k·ω,
+    ///                P_m = n·V_m·I_m;  3×: h = min(1, V_m/(V_b·d_max)), η = η(I_m, h),
+    ///                P_b = P_m/η, I_b from (E − r_b·I_b)·I_b = P_b
+    /// else:          freewheeling, −F·Δs to the brake
+    /// P_batt = P_b + P_aux + P_known + ΔP_aux
+    /// ```
+    pub fn interval_power(
+        &self,
+        iv: &Interval,
+        adj: &Adjust,
+        pack: &PackPoint,
+    ) -> SemIntervalPower {
+        let v = iv.speed_mps;
+        let m0 = self.body.mass_kg();
+        let mass_ratio = (iv.mass_kg + adj.mass_kg) / m0;
+        let nominal = self
+            .body
+            .road_load(v, 0.0, iv.cos_grade(), iv.curvature_1pm);
+        let road = RoadLoad {
+            rolling_n: nominal.rolling_n * mass_ratio,
+            aero_n: nominal.aero_n,
+            grade_n: 0.0,
+            cornering_n: nominal.cornering_n * mass_ratio * mass_ratio,
+        };
+        let climb_w = (iv.mass_kg + adj.mass_kg) * GRAVITY_MPS2 * iv.dh_m / iv.dt_s;
+        let inertia_n = (self.engaged_mass_kg() + iv.mass_kg - m0 + adj.mass_kg) * iv.accel_mps2;
+        let climb_n = if iv.ds_m > 0.0 {
+            climb_w * iv.dt_s / iv.ds_m
+        } else {
+            0.0
+        };
+        let f_wheel =
+            road.rolling_n + road.aero_n + road.cornering_n + inertia_n + adj.force_n + climb_n;
+        let aux_w = iv.known_aux_w + adj.aux_w;
+        let b = &self.battery;
+        let (soc, v_rc) = (pack.soc, pack.v_rc_v);
+        let mut out = SemIntervalPower {
+            road,
+            climb_w,
+            wheel_force_n: f_wheel,
+            controller_efficiency: 1.0,
+            aux_w,
+            ..SemIntervalPower::default()
+        };
+        let p_drive = if f_wheel > 0.0 && v > 0.0 {
+            let (n, g, r) = (
+                self.motor_count(),
+                self.transmission.ratio(),
+                self.body.wheel_radius_m,
+            );
+            let eta_g = self.transmission.efficiency;
+            let mo = &self.motor;
+            let torque = f_wheel * r / (n * g * eta_g);
+            let omega = g * v / r;
+            let i = mo.current_from_torque_a(torque);
+            let vm = mo.terminal_voltage_v(i, omega);
+            let p_m = n * vm * i;
+            let mut vb = b.terminal_voltage_v(soc, v_rc, pack.previous_current_a);
+            let (mut p_b, mut h) = (p_m, 0.0);
+            for _ in 0..3 {
+                h = (vm / vb / self.controller.duty_max).min(1.0);
+                p_b = p_m / self.controller.efficiency(i, h);
+                let ib = match b.current_for_power_a(soc, v_rc, p_b + aux_w) {
+                    Some(ib) => ib,
+                    None => {
+                        out.undeliverable = true;
+                        (p_b + aux_w) / vb
+                    }
+                };
+                vb = b.terminal_voltage_v(soc, v_rc, ib);
+            }
+            out.over_throttle = vm > vb * self.controller.duty_max * (1.0 + 1e-9);
+            out.throttle = h;
+            out.duty = h * self.controller.duty_max;
+            out.motor_speed_rad_s = omega;
+            out.motor_current_a = i;
+            out.motor_torque_nm = torque;
+            out.controller_efficiency = p_m / p_b;
+            out.copper_w = n * mo.resistance_ohm * i * i;
+            out.no_load_w = n * mo.friction_torque_nm() * omega;
+            out.gear_w = n * torque * omega * (1.0 - eta_g);
+            out.controller_w = p_b - p_m;
+            p_b
+        } else {
+            // freewheeling; any force deficit is braking
+            out.brake_w = (-f_wheel * v).max(0.0);
+            0.0
+        };
+        out.battery_w = p_drive + aux_w;
+        let ib = if out.battery_w == 0.0 {
+            0.0
+        } else {
+            match b.current_for_power_a(soc, v_rc, out.battery_w) {
+                Some(ib) => ib,
+                None => {
+                    out.undeliverable = true;
+                    out.battery_w / b.thevenin(soc, v_rc, 0.0).source_v
+                }
+            }
+        };
+        out.battery_current_a = ib;
+        out.battery_voltage_v = b.terminal_voltage_v(soc, v_rc, ib);
+        out
+    }
+
     /// Validates every component and assembles the car.
     pub fn new(params: SemCarParams, context: &str) -> Result<Self> {
         params.body.validate(context)?;
@@ -137,6 +297,9 @@ impl SemCar {
             ));
         }
         let battery = Battery::new(&params.battery, context)?;
+        for e in &params.effects {
+            e.resolve(context)?;
+        }
         if let Some(k) = &params.kind {
             if k != "sem_car" {
                 return Err(crate::error::Error::Parse {

@@ -11,6 +11,20 @@
 //! V = OCV − R·I,  P_batt = V·I  →  I = (OCV − √(OCV² − 4·R·P_batt)) / (2R)
 //! ```
 //!
+//! Over one interval of a speed trace the same equations are [`SimpleEv::interval_power`],
+//! the one power function of the backward simulation, the measurement code and `synth`
+//! (docs/model.md §6, §11): with the interval's mean speed v̄, acceleration a, climb Δh and
+//! trip mass m, and the changes of an effect [`Adjust`] (ΔF, Δm, ΔP_aux, factors k_d, k_r
+//! on the efficiencies, or f0 + f1·v + f2·v² in place of rolling + aero),
+//!
+//! ```text
+//! F = F_roll + F_aero + (m·(1 + f_rot) + Δm)·a + ΔF,     F_roll, F_aero at mass m + Δm
+//! P_wheel = F·v̄ + (m + Δm)·g·Δh/Δt
+//! P_batt = P_wheel/(η_d·k_d) (P_wheel > 0),  P_wheel·η_r·k_r (else)  + P_aux + P_known + ΔP_aux
+//! ```
+//!
+//! with P_known a logged auxiliary load (heater, A/C; 0 in simulation).
+//!
 //! Sources: hidden-effects-dev README (the nominal model); the same structure as the
 //! EV-Fleet-Sim minibus model (propulsion 0.9 / regen 0.65; the published validation of
 //! EV-Fleet-Sim on electric minibus taxis) and VT-CPEM (Fiori, Ahn and Rakha 2016, Applied
@@ -18,6 +32,7 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::effects::{Adjust, Interval};
 use crate::error::{check_range, Result};
 use crate::vehicle::body::GRAVITY_MPS2;
 
@@ -95,7 +110,46 @@ pub struct SimplePowers {
     pub regen_loss_w: f64,
 }
 
+/// Every power of one interval [W] (forces [N]), from [`SimpleEv::interval_power`].
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct IntervalPower {
+    /// Rolling resistance (or f0 + f1·v̄ with a road-load effect) [N].
+    pub rolling_n: f64,
+    /// Aerodynamic drag (or f2·v̄²) [N].
+    pub aero_n: f64,
+    /// Hill-climb power m·g·Δh/Δt [W].
+    pub climb_w: f64,
+    /// The battery side of the wheel power, with the wheel power itself.
+    pub powers: SimplePowers,
+}
+
 impl SimpleEv {
+    /// The one power function of an interval: the interval's kinematics `iv` (mass
+    /// `iv.mass_kg`) with the changes `adj` of any effects (module docs).
+    #[inline]
+    pub fn interval_power(&self, iv: &Interval, adj: &Adjust) -> IntervalPower {
+        let v = iv.speed_mps;
+        let m = iv.mass_kg + adj.mass_kg;
+        let (rolling_n, aero_n) = match adj.road_load {
+            Some([f0, f1, f2]) if v > 0.0 => (f0 + f1 * v, f2 * v * v),
+            Some(_) => (0.0, 0.0),
+            None => {
+                let (r, a, _) = self.road_forces_at_mass_n(m, v, 0.0, iv.cos_grade());
+                (r, a)
+            }
+        };
+        let inertia_n =
+            (iv.mass_kg * (1.0 + self.rotating_mass_factor) + adj.mass_kg) * iv.accel_mps2;
+        let climb_w = m * GRAVITY_MPS2 * iv.dh_m / iv.dt_s;
+        let wheel_w = (rolling_n + aero_n + inertia_n + adj.force_n) * v + climb_w;
+        IntervalPower {
+            rolling_n,
+            aero_n,
+            climb_w,
+            powers: self.adjusted_powers(wheel_w, adj, iv.known_aux_w),
+        }
+    }
+
     /// Inertial mass m·(1 + f_rot) [kg].
     #[inline]
     pub fn inertial_mass_kg(&self) -> f64 {
@@ -105,32 +159,52 @@ impl SimpleEv {
     /// Resistive forces (rolling, aero, grade) [N] at speed v.
     #[inline]
     pub fn road_forces_n(&self, speed_mps: f64, sin_grade: f64, cos_grade: f64) -> (f64, f64, f64) {
+        self.road_forces_at_mass_n(self.mass_kg, speed_mps, sin_grade, cos_grade)
+    }
+
+    /// Resistive forces (rolling, aero, grade) [N] at speed v for a mass of `mass_kg`.
+    #[inline]
+    fn road_forces_at_mass_n(
+        &self,
+        mass_kg: f64,
+        speed_mps: f64,
+        sin_grade: f64,
+        cos_grade: f64,
+    ) -> (f64, f64, f64) {
         let rolling = if speed_mps > 0.0 {
-            self.mass_kg * GRAVITY_MPS2 * self.crr * cos_grade
+            mass_kg * GRAVITY_MPS2 * self.crr * cos_grade
         } else {
             0.0
         };
         let aero = 0.5 * self.air_density_kg_m3 * self.cda_m2 * speed_mps * speed_mps;
-        let grade = self.mass_kg * GRAVITY_MPS2 * sin_grade;
+        let grade = mass_kg * GRAVITY_MPS2 * sin_grade;
         (rolling, aero, grade)
     }
 
     /// Battery powers for wheel power `wheel_w`.
     #[inline]
     pub fn powers(&self, wheel_w: f64) -> SimplePowers {
+        self.adjusted_powers(wheel_w, &Adjust::default(), 0.0)
+    }
+
+    /// Battery powers for wheel power `wheel_w` with the efficiency factors and the extra
+    /// auxiliary power of `adj`, plus a known (logged) auxiliary load `known_aux_w`.
+    #[inline]
+    fn adjusted_powers(&self, wheel_w: f64, adj: &Adjust, known_aux_w: f64) -> SimplePowers {
+        let aux = self.aux_power_w + known_aux_w + adj.aux_w;
         if wheel_w > 0.0 {
-            let dc = wheel_w / self.drive_efficiency;
+            let dc = wheel_w / (self.drive_efficiency * adj.drive_efficiency_factor);
             SimplePowers {
                 wheel_w,
-                battery_w: dc + self.aux_power_w,
+                battery_w: dc + aux,
                 drive_loss_w: dc - wheel_w,
                 regen_loss_w: 0.0,
             }
         } else {
-            let dc = wheel_w * self.regen_efficiency;
+            let dc = wheel_w * self.regen_efficiency * adj.regen_efficiency_factor;
             SimplePowers {
                 wheel_w,
-                battery_w: dc + self.aux_power_w,
+                battery_w: dc + aux,
                 drive_loss_w: 0.0,
                 regen_loss_w: dc - wheel_w,
             }
