@@ -22,6 +22,7 @@ pub const VEHICLES: &[(&str, &str)] = &[
         include_str!("vehicle/presets/compact-bev.toml"),
     ),
     ("bmw-i3", include_str!("vehicle/presets/bmw-i3.toml")),
+    ("ebus-12m", include_str!("vehicle/presets/ebus-12m.toml")),
 ];
 
 /// Embedded tracks: (name, TOML text, CSV text).

@@ -574,6 +574,7 @@ pub fn run_calibrate(a: &CalibrateArgs, out: &mut dyn Write) -> Result<()> {
             ecotwin::io::finite::check("calibrated vehicle", &p)?;
             toml::to_string(&p)?
         }
+        other => bail!("calibrate: cannot write a {} vehicle", other.name()),
     };
     let mut files = Staged::new();
     files.write(&a.out, text.as_bytes())?;

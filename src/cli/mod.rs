@@ -1,8 +1,10 @@
 //! Command-line interface: parses flags, calls the library, prints. No physics here.
 
+pub mod compare;
 pub mod cuesheet;
 pub mod measure;
 pub mod optimize;
+pub mod optimum;
 pub mod pareto;
 pub mod presets_cmd;
 pub mod report;
@@ -18,7 +20,7 @@ use ecotwin::track::Track;
 use ecotwin::vehicle::Vehicle;
 
 /// A `--vehicle/--track/--strategy` argument: a file when it names one, else a preset.
-fn is_file_arg(arg: &str) -> bool {
+pub(crate) fn is_file_arg(arg: &str) -> bool {
     let p = Path::new(arg);
     p.exists() || arg.contains('/') || [".toml", ".json", ".csv"].iter().any(|e| arg.ends_with(e))
 }

@@ -82,6 +82,10 @@ impl Model {
         match vehicle {
             Vehicle::SimpleEv(ev) => Model::simple(ev.clone()),
             Vehicle::SemCar(car) => Model::sem(car.as_ref().clone()),
+            Vehicle::PmsmEv(_) => Err(Error::Parse {
+                path: vehicle.name().into(),
+                message: "compare/diagnose/calibrate model a simple EV (kind = \"simple_ev\") or a SEM car (kind = \"sem_car\"); a PMSM EV (bus) is not supported by the measurement loop yet".into(),
+            }),
         }
     }
 

@@ -29,6 +29,7 @@ pub mod nsga2;
 pub mod observer;
 pub mod planner;
 pub mod problem;
+pub mod project;
 pub mod sobol;
 pub mod sorting;
 pub mod state;
