@@ -7,7 +7,7 @@ use anyhow::{bail, Result};
 use clap::Args;
 use ecotwin::effects::{self, Effect};
 use ecotwin::io::staged::Staged;
-use ecotwin::measure::calibrate::calibrate;
+use ecotwin::measure::calibrate::{calibrate_with, OwnEffects};
 use ecotwin::measure::compare::compare;
 use ecotwin::measure::corrections::{self, Corrections};
 use ecotwin::measure::diagnose::{diagnose, DiagnoseSettings};
@@ -58,6 +58,10 @@ pub struct CalibrateArgs {
     /// 1-based indices of the --telemetry trips held out for testing (e.g. --test 3).
     #[arg(long, value_delimiter = ',')]
     pub test: Vec<usize>,
+    /// Keep the effects the vehicle file already carries at their values (default: refit
+    /// them jointly with the new ones, starting from the file's values).
+    #[arg(long)]
+    pub freeze: bool,
     /// Where to write the calibrated vehicle.
     #[arg(long, default_value = "out/calibrated-vehicle.toml")]
     pub out: PathBuf,
@@ -559,7 +563,12 @@ pub fn run_calibrate(a: &CalibrateArgs, out: &mut dyn Write) -> Result<()> {
         .iter()
         .map(|n| effects::by_name(n))
         .collect::<Result<_, _>>()?;
-    let cal = calibrate(&l.model, &effects, &train, &test, a.common.window_s)?;
+    let own = if a.freeze {
+        OwnEffects::Freeze
+    } else {
+        OwnEffects::Refit
+    };
+    let cal = calibrate_with(&l.model, &effects, &train, &test, a.common.window_s, own)?;
     let calibrated = cal.calibrated.to_vehicle()?;
     let text = match &calibrated {
         Vehicle::SimpleEv(ev) => {

@@ -59,14 +59,42 @@ pub fn default_choice(
     d.top.ok_or(d.verdict)
 }
 
-/// Fits `effects` jointly on `train` on top of the model's own effects, and reports on
-/// `test` too.
+/// Whether a calibration refits the effects the vehicle file already carries.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum OwnEffects {
+    /// Refit them jointly with the new effects, starting from their values in the file
+    /// (the default: an effect fitted alone earlier has absorbed part of what the next one
+    /// explains, and a joint fit gives that back).
+    #[default]
+    Refit,
+    /// Keep them at their values in the file.
+    Freeze,
+}
+
+/// Fits `effects` jointly on `train` on top of the model's own effects (refitted with them,
+/// [`OwnEffects::Refit`]), and reports on `test` too.
 pub fn calibrate(
     model: &Model,
     effects: &[&'static dyn Effect],
     train: &[Trip],
     test: &[Trip],
     window_s: f64,
+) -> Result<Calibration> {
+    calibrate_with(model, effects, train, test, window_s, OwnEffects::Refit)
+}
+
+/// [`calibrate`] with the choice of what happens to the model's own effects.
+///
+/// The residual of the joint fit is the energy residual of every window and, when a
+/// voltage-channel effect is fitted, the steps of the terminal-voltage residual; each channel
+/// is divided by its RMS under the starting model so that joules and volts weigh alike.
+pub fn calibrate_with(
+    model: &Model,
+    effects: &[&'static dyn Effect],
+    train: &[Trip],
+    test: &[Trip],
+    window_s: f64,
+    own: OwnEffects,
 ) -> Result<Calibration> {
     if effects.is_empty() {
         return Err(Error::Optimizer(
@@ -76,7 +104,22 @@ pub fn calibrate(
     for e in effects {
         crate::measure::model::check_applies(model, *e)?;
     }
-    if let Some(e) = effects.iter().find(|e| e.channel() == Channel::Voltage) {
+    // the effects to fit: the model's own (refitted from their values) then the new ones;
+    // an effect named again is refitted, not stacked twice
+    let (base, mut start) = match own {
+        OwnEffects::Refit => model.release_folded(),
+        OwnEffects::Freeze => (model.clone(), Vec::new()),
+    };
+    for e in effects {
+        if !start.iter().any(|(o, _)| o.name() == e.name()) {
+            start.push((*e, e.params().iter().map(|p| p.initial).collect()));
+        }
+    }
+    let fitted_effects: Vec<&'static dyn Effect> = start.iter().map(|(e, _)| *e).collect();
+    if let Some(e) = fitted_effects
+        .iter()
+        .find(|e| e.channel() == Channel::Voltage)
+    {
         if train
             .iter()
             .all(|t| t.voltage_v.is_none() || t.current_a.is_none() || t.voltage_from_model)
@@ -87,35 +130,54 @@ pub fn calibrate(
             )));
         }
     }
-    let specs: Vec<_> = effects.iter().map(|e| e.params()).collect();
-    let split = |x: &[f64]| -> Vec<(&dyn Effect, Vec<f64>)> {
+    let specs: Vec<Vec<crate::effects::Param>> = start
+        .iter()
+        .map(|(e, v)| {
+            e.params()
+                .into_iter()
+                .zip(v)
+                .map(|(mut p, &x)| {
+                    p.initial = x.clamp(p.lower, p.upper);
+                    p
+                })
+                .collect()
+        })
+        .collect();
+    let split = |x: &[f64]| -> Vec<(&'static dyn Effect, Vec<f64>)> {
         let mut at = 0;
-        effects
+        fitted_effects
             .iter()
             .zip(&specs)
             .map(|(e, s)| {
                 let v = x[at..at + s.len()].to_vec();
                 at += s.len();
-                (*e as &dyn Effect, v)
+                (*e, v)
             })
             .collect()
     };
+    let effects = &fitted_effects;
     let wins: Vec<_> = train.iter().map(|t| bins(t, window_s)).collect();
     let has_voltage = effects.iter().any(|e| e.channel() == Channel::Voltage);
-    let n_res = {
-        let mut n = energy_residuals(model, train, &wins).len();
-        if has_voltage {
-            n += voltage_residuals(model, train).len();
-        }
-        n
+    let starting = base.with(&start)?;
+    let e0 = energy_residuals(&starting, train, &wins);
+    let v0 = if has_voltage {
+        voltage_residuals(&starting, train)
+    } else {
+        Vec::new()
     };
+    let rms = |r: &[f64]| (crate::measure::evidence::sse(r) / r.len().max(1) as f64).sqrt();
+    let (we, wv) = (1.0 / rms(&e0).max(1e-9), 1.0 / rms(&v0).max(1e-12));
+    let n_res = e0.len() + v0.len();
     let residuals = |x: &[f64]| -> Vec<f64> {
-        let Ok(m) = model.with(&split(x)) else {
+        let Ok(m) = base.with(&split(x)) else {
             return vec![f64::MAX.sqrt(); n_res];
         };
-        let mut r = energy_residuals(&m, train, &wins);
+        let mut r: Vec<f64> = energy_residuals(&m, train, &wins)
+            .into_iter()
+            .map(|x| x * we)
+            .collect();
         if has_voltage {
-            r.extend(voltage_residuals(&m, train));
+            r.extend(voltage_residuals(&m, train).into_iter().map(|x| x * wv));
         }
         r
     };
@@ -128,7 +190,7 @@ pub fn calibrate(
         at0 += s.len();
     }
     let set = split(&params);
-    let calibrated = model.with(&set)?;
+    let calibrated = base.with(&set)?;
     let mut fitted = Vec::new();
     let mut at = 0;
     for (e, s) in effects.iter().zip(&specs) {

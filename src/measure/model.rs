@@ -154,6 +154,14 @@ impl Model {
         Ok(out)
     }
 
+    /// This model without its folded effects, and those effects in order (to refit them
+    /// jointly with new ones). Effects absorbed into a SEM car's parameters stay in the car.
+    pub fn release_folded(&self) -> (Model, Vec<(&'static dyn Effect, Vec<f64>)>) {
+        let mut base = self.clone();
+        let folded = std::mem::take(&mut base.effects);
+        (base, folded)
+    }
+
     /// The vehicle.
     pub fn vehicle(&self) -> &ModelVehicle {
         &self.vehicle
