@@ -467,6 +467,19 @@ pub fn run_diagnose(a: &MeasureArgs, out: &mut dyn Write) -> Result<()> {
             c.mean_abs_trip_error_pct
         )?;
     }
+    let flagged: Vec<_> = d
+        .effects
+        .iter()
+        .filter(|c| !c.warnings.is_empty())
+        .collect();
+    if !flagged.is_empty() {
+        writeln!(out, "\nwarnings on the fits:")?;
+        for c in flagged {
+            for w in &c.warnings {
+                writeln!(out, "  {}: {w}", c.name)?;
+            }
+        }
+    }
     for f in &figures {
         writeln!(out, "figure: {}", f.display())?;
     }
@@ -509,12 +522,27 @@ fn diagnose_plots(
     Ok(written)
 }
 
+/// A number for a table: four significant digits, in scientific notation when it is very
+/// small or large (a cornering drag of 2.2e-5 rad/N must not print as 0.00000).
+fn num(x: f64) -> String {
+    let a = x.abs();
+    if x == 0.0 || (1e-2..1e5).contains(&a) {
+        format!("{:.4}", x)
+            .trim_end_matches('0')
+            .trim_end_matches('.')
+            .to_string()
+    } else {
+        format!("{x:.3e}")
+    }
+}
+
 #[derive(Serialize)]
 struct CalibrateOut<'a> {
     fitted: &'a [ecotwin::measure::calibrate::Fitted],
     #[serde(serialize_with = "ecotwin::io::finite::matrix_null_if_not_finite")]
     correlation: &'a [Vec<f64>],
     warnings: &'a [String],
+    rejected: &'a [String],
     before: ecotwin::measure::compare::Overall,
     after: ecotwin::measure::compare::Overall,
     test_before: Option<ecotwin::measure::compare::Overall>,
@@ -622,6 +650,7 @@ pub fn run_calibrate(a: &CalibrateArgs, out: &mut dyn Write) -> Result<()> {
         fitted: &cal.fitted,
         correlation: &cal.correlation,
         warnings: &cal.warnings,
+        rejected: &cal.rejected,
         before: cal.before,
         after: cal.after,
         test_before: cal.test_before,
@@ -638,14 +667,24 @@ pub fn run_calibrate(a: &CalibrateArgs, out: &mut dyn Write) -> Result<()> {
     writeln!(out, "fitted on {} trip(s):", train.len())?;
     for f in &cal.fitted {
         let sd = if f.uncertainty.is_finite() {
-            format!("± {:.5}", f.uncertainty)
+            format!("± {:<10}", num(f.uncertainty))
         } else {
-            "(uncertainty not determined by the data)".to_string()
+            "± inf (not identifiable from these data)".to_string()
         };
         writeln!(
             out,
-            "  {}.{:<16} {:>12.5} {sd}",
-            f.effect, f.parameter, f.value
+            "  {:<34} {:>11} {sd}  range [{}, {}]",
+            format!("{}.{}", f.effect, f.parameter),
+            num(f.value),
+            num(f.lower),
+            num(f.upper)
+        )?;
+    }
+    if !cal.rejected.is_empty() {
+        writeln!(
+            out,
+            "  not written to the vehicle file (physically implausible): {}",
+            cal.rejected.join(", ")
         )?;
     }
     for w in &cal.warnings {

@@ -276,6 +276,12 @@ pub trait Effect: Sync + Send {
     fn signature(&self) -> &'static str;
     /// The parameters, in order.
     fn params(&self) -> Vec<Param>;
+    /// The parameters with the bounds a fit on this vehicle keeps to: physical ranges that
+    /// may depend on the nominal vehicle (e.g. road-load f0 within a factor of C_rr·m·g).
+    /// Default: [`params`](Effect::params).
+    fn params_for(&self, _nominal: &Nominal) -> Vec<Param> {
+        self.params()
+    }
     /// The channel it shows in (default: energy).
     fn channel(&self) -> Channel {
         Channel::Energy

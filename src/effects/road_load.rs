@@ -6,6 +6,11 @@ use super::{Adjust, Effect, Interval, Nominal, Param};
 /// f0 + f1·v + f2·v² in place of rolling and aero.
 pub struct RoadLoad;
 
+/// The factor a fitted f0 may be off the nominal C_rr·m·g by (and f2 off ½·ρ·C_dA): tyre
+/// rolling coefficients of road vehicles span about 0.006–0.015 (SAE J2452 data), a factor
+/// of 2.5, and a body's C_dA is known to better than that.
+pub const F0_FACTOR: f64 = 3.0;
+
 impl Effect for RoadLoad {
     fn name(&self) -> &'static str {
         "road_load"
@@ -19,9 +24,30 @@ impl Effect for RoadLoad {
     fn params(&self) -> Vec<Param> {
         vec![
             Param::new("f0_n", 0.0, 5_000.0, 200.0, 50.0),
-            Param::new("f1_n_s_per_m", -200.0, 200.0, 0.0, 2.0),
+            Param::new("f1_n_s_per_m", 0.0, 200.0, 0.0, 2.0),
             Param::new("f2_n_s2_per_m2", 0.0, 20.0, 1.0, 0.1),
         ]
+    }
+    /// A fit keeps to physical road-load coefficients: f0 within a factor
+    /// [`F0_FACTOR`] of the nominal C_rr·m·g, f1 ≥ 0, and f2 within a factor [`F0_FACTOR`]
+    /// of the nominal ½·ρ·C_dA.
+    fn params_for(&self, n: &Nominal) -> Vec<Param> {
+        let mut p = self.params();
+        let f0 = n.mass_kg * crate::vehicle::body::GRAVITY_MPS2 * n.crr;
+        let f2 = 0.5 * n.air_density_kg_m3 * n.cda_m2;
+        if f0 > 0.0 {
+            p[0] = Param::new("f0_n", f0 / F0_FACTOR, F0_FACTOR * f0, f0, 0.1 * f0);
+        }
+        if f2 > 0.0 {
+            p[2] = Param::new(
+                "f2_n_s2_per_m2",
+                f2 / F0_FACTOR,
+                F0_FACTOR * f2,
+                f2,
+                0.1 * f2,
+            );
+        }
+        p
     }
     fn apply(&self, p: &[f64], _iv: &Interval, _n: &Nominal, adj: &mut Adjust) {
         adj.road_load = Some([p[0], p[1], p[2]]);
@@ -38,9 +64,12 @@ impl Effect for RoadLoad {
             ));
         }
         let f0_nominal = n.mass_kg * crate::vehicle::body::GRAVITY_MPS2 * n.crr;
-        if f0_nominal > 0.0 && !(f0_nominal / 3.0..=3.0 * f0_nominal).contains(&p[0]) {
+        let tol = 1.0 + 1e-9;
+        if f0_nominal > 0.0
+            && !(f0_nominal / F0_FACTOR / tol..=F0_FACTOR * f0_nominal * tol).contains(&p[0])
+        {
             out.push(format!(
-                "f0 = {:.0} N is {:.1} × C_rr·m·g = {f0_nominal:.0} N: outside the factor 3 a rolling resistance can be off by",
+                "f0 = {:.0} N is {:.1} × C_rr·m·g = {f0_nominal:.0} N: outside the factor {F0_FACTOR} a rolling resistance can be off by",
                 p[0],
                 p[0] / f0_nominal
             ));

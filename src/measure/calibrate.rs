@@ -22,6 +22,9 @@ pub struct Fitted {
     /// Standard deviation; `null` in JSON when the data do not determine it.
     #[serde(serialize_with = "crate::io::finite::null_if_not_finite")]
     pub uncertainty: f64,
+    /// The physical range the fit kept to (in the parameter's unit).
+    pub lower: f64,
+    pub upper: f64,
 }
 
 /// The calibration.
@@ -38,6 +41,8 @@ pub struct Calibration {
     /// The same on the test trips (when any).
     pub test_before: Option<Overall>,
     pub test_after: Option<Overall>,
+    /// Effects whose fit is physically implausible: flagged, and kept out of `calibrated`.
+    pub rejected: Vec<String>,
     /// The effects fitted here, as they go into a vehicle file.
     #[serde(skip)]
     pub specs: Vec<EffectSpec>,
@@ -112,7 +117,13 @@ pub fn calibrate_with(
     };
     for e in effects {
         if !start.iter().any(|(o, _)| o.name() == e.name()) {
-            start.push((*e, e.params().iter().map(|p| p.initial).collect()));
+            start.push((
+                *e,
+                e.params_for(base.nominal())
+                    .iter()
+                    .map(|p| p.initial)
+                    .collect(),
+            ));
         }
     }
     let fitted_effects: Vec<&'static dyn Effect> = start.iter().map(|(e, _)| *e).collect();
@@ -133,7 +144,7 @@ pub fn calibrate_with(
     let specs: Vec<Vec<crate::effects::Param>> = start
         .iter()
         .map(|(e, v)| {
-            e.params()
+            e.params_for(base.nominal())
                 .into_iter()
                 .zip(v)
                 .map(|(mut p, &x)| {
@@ -190,7 +201,28 @@ pub fn calibrate_with(
         at0 += s.len();
     }
     let set = split(&params);
-    let calibrated = base.with(&set)?;
+    // a physically impossible fit is flagged and kept out of the calibrated model (and so out
+    // of the written file)
+    let mut rejected = Vec::new();
+    let mut implausible_warnings = Vec::new();
+    let kept: Vec<(&'static dyn Effect, Vec<f64>)> = set
+        .iter()
+        .filter(|(e, v)| {
+            let problems = e.implausible(v, base.nominal());
+            for p in &problems {
+                implausible_warnings.push(format!(
+                    "`{}` is physically implausible ({p}): it is kept out of the calibrated vehicle",
+                    e.name()
+                ));
+            }
+            if !problems.is_empty() {
+                rejected.push(e.name().to_string());
+            }
+            problems.is_empty()
+        })
+        .cloned()
+        .collect();
+    let calibrated = base.with(&kept)?;
     let mut fitted = Vec::new();
     let mut at = 0;
     for (e, s) in effects.iter().zip(&specs) {
@@ -200,6 +232,8 @@ pub fn calibrate_with(
                 parameter: p.name.into(),
                 value: params[at],
                 uncertainty: fit.sd[at],
+                lower: p.lower,
+                upper: p.upper,
             });
             at += 1;
         }
@@ -209,7 +243,8 @@ pub fn calibrate_with(
         .iter()
         .map(|f| format!("{}.{}", f.effect, f.parameter))
         .collect();
-    let mut warnings = warnings_for(&names, &fit);
+    let mut warnings = implausible_warnings;
+    warnings.extend(warnings_for(&names, &fit));
     let n_windows: usize = train.iter().map(|t| windows(t, window_s).len()).sum();
     if n_windows <= fitted.len() {
         warnings.push(format!(
@@ -236,7 +271,170 @@ pub fn calibrate_with(
         after,
         test_before,
         test_after,
-        specs: set.iter().map(|(e, v)| EffectSpec::new(*e, v)).collect(),
+        rejected,
+        specs: kept.iter().map(|(e, v)| EffectSpec::new(*e, v)).collect(),
         calibrated,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::effects::{by_name, Interval};
+    use crate::measure::trip::TripMass;
+    use crate::vehicle::{presets, Vehicle};
+
+    fn minibus() -> Model {
+        match presets::vehicle("minibus-ev").unwrap() {
+            Vehicle::SimpleEv(ev) => Model::simple(ev).unwrap(),
+            _ => unreachable!("minibus-ev is a simple EV"),
+        }
+    }
+
+    /// A 30-minute trip at 1 Hz with stops, hills and curves whose measured energy is the
+    /// model's with `truth` (noise-free: a fit must recover it).
+    fn trip(model: &Model, truth: &[(&'static dyn Effect, Vec<f64>)], phase: f64) -> Trip {
+        let with = model.with(truth).unwrap();
+        let n = 1800;
+        let speed = |k: usize| {
+            let t = k as f64;
+            (9.0 + 6.0 * (t / 37.0 + phase).sin() + 3.0 * (t / 11.0).sin()).max(0.0)
+        };
+        let mut intervals = Vec::with_capacity(n);
+        let (mut t_start, mut s_start, mut s) = (Vec::new(), Vec::new(), 0.0);
+        for k in 0..n {
+            let t = k as f64;
+            let mut iv = Interval::from_speeds(
+                1.0,
+                speed(k),
+                speed(k + 1),
+                0.3 * (t / 53.0).sin(),
+                model.mass_kg(),
+            );
+            // curves of radius 30 m and more, in both directions
+            iv.curvature_1pm = 0.033 * (t / 23.0 + 2.0 * phase).sin().powi(3);
+            iv.ambient_c = 5.0 + 10.0 * phase;
+            iv.trip_time_s = t + 0.5;
+            t_start.push(t);
+            s_start.push(s);
+            s += iv.ds_m;
+            intervals.push(iv);
+        }
+        let measured = intervals
+            .iter()
+            .map(|iv| with.interval_energy_j(iv))
+            .collect();
+        Trip {
+            name: format!("synthetic-{phase}"),
+            intervals,
+            t_start_s: t_start,
+            s_start_m: s_start,
+            measured_j: Some(measured),
+            voltage_from_model: false,
+            current_a: None,
+            voltage_v: None,
+            known_loads: Vec::new(),
+            mass: TripMass::Nominal(model.mass_kg()),
+        }
+    }
+
+    #[test]
+    fn cornering_drag_is_recovered_from_its_start_value() {
+        // c = 1/C_α for C_α = 45 000 N/rad: five orders of magnitude below the other
+        // parameters; the fit starts at 1e-6 and must move to it
+        let model = minibus();
+        let cornering = by_name("cornering").unwrap();
+        let truth_c = 1.0 / 45_000.0;
+        let trips: Vec<Trip> = [0.0, 1.0, 2.0]
+            .iter()
+            .map(|&ph| trip(&model, &[(cornering, vec![truth_c])], ph))
+            .collect();
+        let cal = calibrate(&model, &[cornering], &trips, &[], 60.0).unwrap();
+        let got = cal.fitted[0].value;
+        assert!(
+            (got / truth_c - 1.0).abs() < 0.01,
+            "fitted {got:.4e}, truth {truth_c:.4e}: {:?}",
+            cal.warnings
+        );
+        // jointly with an auxiliary load of 1 500 W (parameters of order 1e3 and 1e-5)
+        let aux = by_name("aux").unwrap();
+        let trips: Vec<Trip> = [0.0, 1.0, 2.0]
+            .iter()
+            .map(|&ph| {
+                trip(
+                    &model,
+                    &[(cornering, vec![truth_c]), (aux, vec![1500.0])],
+                    ph,
+                )
+            })
+            .collect();
+        let cal = calibrate(&model, &[aux, cornering], &trips, &[], 60.0).unwrap();
+        let value = |name: &str| cal.fitted.iter().find(|f| f.effect == name).unwrap().value;
+        assert!(
+            (value("cornering") / truth_c - 1.0).abs() < 0.01,
+            "{:?}",
+            cal.fitted
+        );
+        assert!(
+            (value("aux") / 1500.0 - 1.0).abs() < 0.01,
+            "{:?}",
+            cal.fitted
+        );
+    }
+
+    #[test]
+    fn an_impossible_fit_is_flagged_and_kept_out_of_the_vehicle() {
+        // the data draw 3 kW less than the nominal 300 W auxiliary load: a negative load
+        let model = minibus();
+        let aux = by_name("aux").unwrap();
+        let trips: Vec<Trip> = [0.0, 1.0]
+            .iter()
+            .map(|&ph| trip(&model, &[(aux, vec![-3000.0])], ph))
+            .collect();
+        let cal = calibrate(&model, &[aux], &trips, &[], 60.0).unwrap();
+        assert!(
+            (cal.fitted[0].value + 3000.0).abs() < 1.0,
+            "{:?}",
+            cal.fitted
+        );
+        assert_eq!(cal.rejected, vec!["aux".to_string()]);
+        assert!(cal.specs.is_empty());
+        assert!(cal.calibrated.specs().is_empty());
+        assert!(
+            cal.warnings
+                .iter()
+                .any(|w| w.contains("physically implausible") && w.contains("negative")),
+            "{:?}",
+            cal.warnings
+        );
+    }
+
+    #[test]
+    fn road_load_keeps_to_physical_bounds() {
+        // a constant 3 kW load is what the data show; road load can only mimic it with an f0
+        // far above C_rr·m·g: the fit stops at its bound (3 × C_rr·m·g) and says so
+        let model = minibus();
+        let n = *model.nominal();
+        let f0 = n.mass_kg * crate::vehicle::body::GRAVITY_MPS2 * n.crr;
+        let aux = by_name("aux").unwrap();
+        let road = by_name("road_load").unwrap();
+        let trips: Vec<Trip> = [0.0, 1.0]
+            .iter()
+            .map(|&ph| trip(&model, &[(aux, vec![3000.0])], ph))
+            .collect();
+        let cal = calibrate(&model, &[road], &trips, &[], 60.0).unwrap();
+        let v = |p: &str| cal.fitted.iter().find(|f| f.parameter == p).unwrap();
+        assert!(
+            v("f0_n").value <= 3.0 * f0 * (1.0 + 1e-9),
+            "{:?}",
+            cal.fitted
+        );
+        assert!(v("f1_n_s_per_m").value >= 0.0);
+        assert_eq!(v("f0_n").upper, 3.0 * f0);
+        assert!(
+            cal.warnings.iter().any(|w| w.contains("sits on its bound")),
+            "{:?}",
+            cal.warnings
+        );
+    }
 }

@@ -160,7 +160,8 @@ pub fn diagnose(model: &Model, trips: &[Trip], settings: &DiagnoseSettings) -> D
             Channel::Energy => (e0.len(), sse_e0),
             Channel::Voltage => (v0.len(), sse_v0),
         };
-        let k = effect.params().len();
+        let spec = effect.params_for(&nom);
+        let k = spec.len();
         if n <= k + 1 || sse0 <= 0.0 {
             continue;
         }
@@ -173,7 +174,7 @@ pub fn diagnose(model: &Model, trips: &[Trip], settings: &DiagnoseSettings) -> D
                 Channel::Voltage => voltage_residuals(&m, trips),
             }
         };
-        let mut fit = fit_params(residuals, &effect.params());
+        let mut fit = fit_params(residuals, &spec);
         crate::effects::normalize_angles(effect, &mut fit.params);
         let with = with_one(model, effect, &fit.params).unwrap_or_else(|| model.clone());
         let explained = (1.0 - fit.sse / sse0).max(0.0);
@@ -184,9 +185,18 @@ pub fn diagnose(model: &Model, trips: &[Trip], settings: &DiagnoseSettings) -> D
                 voltage_change(&with, model, trips) >= 10.0 * settings.min_energy_change
             }
         };
-        let significant =
-            delta_bic > settings.min_delta_bic && explained >= settings.min_explained && size;
-        let spec = effect.params();
+        // a physically impossible fit is never the answer, however well it fits
+        let implausible = effect.implausible(&fit.params, &nom);
+        let significant = delta_bic > settings.min_delta_bic
+            && explained >= settings.min_explained
+            && size
+            && implausible.is_empty();
+        let mut warnings = identifiability_warnings(effect, &fit);
+        warnings.extend(
+            implausible
+                .iter()
+                .map(|w| format!("physically implausible, so not significant: {w}")),
+        );
         let after = match effect.channel() {
             Channel::Energy => mean_abs_trip_error(&with, trips),
             Channel::Voltage => baseline,
@@ -209,7 +219,7 @@ pub fn diagnose(model: &Model, trips: &[Trip], settings: &DiagnoseSettings) -> D
                 .collect(),
             explanation: effect.explain(&fit.params, &fit.sd, &nom),
             mean_abs_trip_error_pct: after,
-            warnings: identifiability_warnings(effect, &fit),
+            warnings,
             values: fit.params.clone(),
         });
     }

@@ -120,15 +120,32 @@ where
     }
 }
 
-/// Fits parameters described by `params` (bounds and starting values). A fit with angle
-/// parameters starts from eight directions 45° apart (the residual is periodic in them and
-/// has local minima), and the best of those fits is returned.
+/// Fits parameters described by `params` (bounds, starting values and typical sizes). The
+/// fit works in scaled parameters u_j = θ_j / scale_j, so that every parameter is of order one
+/// (a cornering drag of 3·10⁻⁵ rad/N next to an auxiliary load of 1 500 W): the finite-difference
+/// steps, the damping and the convergence test then treat them alike. The result is in θ
+/// (parameters, uncertainties), unchanged by the scaling. A fit with angle parameters starts
+/// from eight directions 45° apart (the residual is periodic in them and has local minima),
+/// and the best of those fits is returned.
 pub fn fit_params<F>(residuals: F, params: &[crate::effects::Param]) -> FitResult
 where
     F: Fn(&[f64]) -> Vec<f64>,
 {
-    let lower: Vec<f64> = params.iter().map(|p| p.lower).collect();
-    let upper: Vec<f64> = params.iter().map(|p| p.upper).collect();
+    let scale: Vec<f64> = params
+        .iter()
+        .map(|p| {
+            if p.scale.is_finite() && p.scale > 0.0 {
+                p.scale
+            } else {
+                1.0
+            }
+        })
+        .collect();
+    let to_u = |x: &[f64]| -> Vec<f64> { x.iter().zip(&scale).map(|(x, s)| x / s).collect() };
+    let to_theta = |u: &[f64]| -> Vec<f64> { u.iter().zip(&scale).map(|(u, s)| u * s).collect() };
+    let scaled = |u: &[f64]| residuals(&to_theta(u));
+    let lower = to_u(&params.iter().map(|p| p.lower).collect::<Vec<_>>());
+    let upper = to_u(&params.iter().map(|p| p.upper).collect::<Vec<_>>());
     let base: Vec<f64> = params.iter().map(|p| p.initial).collect();
     let has_angle = params.iter().any(|p| p.angle_deg);
     let start = |k: usize| -> Vec<f64> {
@@ -139,22 +156,28 @@ where
             .collect()
     };
     let first = least_squares(
-        &residuals,
-        &if has_angle { start(0) } else { base.clone() },
+        &scaled,
+        &to_u(&if has_angle { start(0) } else { base.clone() }),
         &lower,
         &upper,
     );
-    if !has_angle {
-        return first;
+    let best = if has_angle {
+        (1..8).fold(first, |best, k| {
+            let f = least_squares(&scaled, &to_u(&start(k)), &lower, &upper);
+            if f.sse < best.sse {
+                f
+            } else {
+                best
+            }
+        })
+    } else {
+        first
+    };
+    FitResult {
+        params: to_theta(&best.params),
+        sd: to_theta(&best.sd),
+        ..best
     }
-    (1..8).fold(first, |best, k| {
-        let f = least_squares(&residuals, &start(k), &lower, &upper);
-        if f.sse < best.sse {
-            f
-        } else {
-            best
-        }
-    })
 }
 
 /// Warnings about parameters the data do not determine, named `names[j]`: on a bound, not
