@@ -105,19 +105,22 @@ fn load(a: &MeasureArgs) -> Result<Loaded> {
         for i in &report.issues {
             data_issues.push(format!("{}:{}: {}", path.display(), i.line, i.message));
         }
-        let (fixed, log) = corrections::apply(&tel, &corr)?;
-        for l in log.iter().filter(|l| l.applied && l.rows_changed > 0) {
-            logs.push(format!("{}: {}", tel.name, l.message));
+        // rows whose speed is not measured are cut out before anything else (never scored)
+        for piece in tel.measured_pieces() {
+            let (fixed, log) = corrections::apply(&piece, &corr)?;
+            for l in log.iter().filter(|l| l.applied && l.rows_changed > 0) {
+                logs.push(format!("{}: {}", piece.name, l.message));
+            }
+            let trip = Trip::from_telemetry(&fixed, &model, &[])?;
+            if trip.measured_j.is_none() {
+                data_issues.push(format!(
+                    "{}: no measured energy (no battery_power_w, nor battery_voltage_v with battery_current_a): this trip is not scored",
+                    path.display()
+                ));
+                unmeasured.push(path.display().to_string());
+            }
+            trips.push(trip);
         }
-        let trip = Trip::from_telemetry(&fixed, &model, &[])?;
-        if trip.measured_j.is_none() {
-            data_issues.push(format!(
-                "{}: no measured energy (no battery_power_w, nor battery_voltage_v with battery_current_a): this trip is not scored",
-                path.display()
-            ));
-            unmeasured.push(path.display().to_string());
-        }
-        trips.push(trip);
     }
     if unmeasured.len() == trips.len() {
         bail!(
@@ -300,6 +303,13 @@ fn run_forward_compare(
     for i in issues.iter().take(10) {
         writeln!(out, "  data: {i}")?;
     }
+    if issues.len() > 10 {
+        writeln!(
+            out,
+            "  … and {} more data issues (all of them in --json)",
+            issues.len() - 10
+        )?;
+    }
     Ok(())
 }
 
@@ -416,7 +426,11 @@ fn print_notes(l: &Loaded, out: &mut dyn Write) -> Result<()> {
             writeln!(out, "  {c}")?;
         }
         if l.data_issues.len() > 10 {
-            writeln!(out, "  … and {} more", l.data_issues.len() - 10)?;
+            writeln!(
+                out,
+                "  … and {} more (all of them in --json)",
+                l.data_issues.len() - 10
+            )?;
         }
     }
     Ok(())

@@ -61,8 +61,17 @@ pub fn forward_compare(car: &SemCar, tel: &Telemetry) -> Result<Vec<ForwardCompa
     let dt_med = tel.median_dt_s().max(1e-3);
     let mut pieces = Vec::new();
     let mut start = 0;
+    // a piece ends at a gap and at a row whose speed is not measured (a placeholder): such
+    // rows are never scored
     for k in 1..=n {
-        if k == n || tel.time_s[k] - tel.time_s[k - 1] > 5.0 * dt_med {
+        if k == n || tel.time_s[k] - tel.time_s[k - 1] > 5.0 * dt_med || tel.speed_unmeasured(k) {
+            while start < k && tel.speed_unmeasured(start) {
+                start += 1;
+            }
+            if start >= k {
+                start = k;
+                continue;
+            }
             let moved: f64 = (start + 1..k)
                 .map(|j| {
                     0.5 * (tel.speed_mps[j] + tel.speed_mps[j - 1])

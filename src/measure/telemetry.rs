@@ -187,9 +187,51 @@ pub struct Telemetry {
     pub source_line: Vec<usize>,
     /// The file the log was read from (None for telemetry built in memory), for errors.
     pub source_path: Option<PathBuf>,
+    /// Rows whose speed is not a measurement (a placeholder the logger writes without a GPS
+    /// fix, [`IssueKind::PlaceholderSpeed`]); empty when every speed is measured. Such rows are
+    /// never scored: [`Telemetry::measured_pieces`] cuts them out.
+    pub unmeasured_speed: Vec<bool>,
 }
 
 impl Telemetry {
+    /// Whether the speed of row `k` is not a measurement.
+    pub fn speed_unmeasured(&self, k: usize) -> bool {
+        self.unmeasured_speed.get(k).copied().unwrap_or(false)
+    }
+
+    /// The log cut at every run of rows whose speed is not measured: the pieces of at least
+    /// 3 rows that are, each a telemetry of its own named `name [t0–t1 s]` (the log itself,
+    /// whole, when every speed is measured).
+    pub fn measured_pieces(&self) -> Vec<Telemetry> {
+        if !self.unmeasured_speed.iter().any(|&u| u) {
+            return vec![self.clone()];
+        }
+        let n = self.len();
+        let mut out = Vec::new();
+        let mut start = None;
+        for k in 0..=n {
+            let measured = k < n && !self.speed_unmeasured(k);
+            match (measured, start) {
+                (true, None) => start = Some(k),
+                (false, Some(a)) => {
+                    if k - a >= 3 {
+                        let mut piece = self.slice(a..k);
+                        piece.name = format!(
+                            "{} [{:.0}–{:.0} s]",
+                            self.name,
+                            self.time_s[a],
+                            self.time_s[k - 1]
+                        );
+                        out.push(piece);
+                    }
+                    start = None;
+                }
+                _ => {}
+            }
+        }
+        out
+    }
+
     /// Telemetry with only time and speed; checks lengths, finiteness, increasing time and
     /// speed ≥ 0.
     pub fn new(name: &str, time_s: Vec<f64>, speed_mps: Vec<f64>) -> Result<Self> {
@@ -212,6 +254,7 @@ impl Telemetry {
             extra: BTreeMap::new(),
             source_line: Vec::new(),
             source_path: None,
+            unmeasured_speed: Vec::new(),
         };
         tel.validate()?;
         Ok(tel)
@@ -433,6 +476,11 @@ impl Telemetry {
                 Vec::new()
             },
             source_path: self.source_path.clone(),
+            unmeasured_speed: if self.unmeasured_speed.len() == self.len() {
+                self.unmeasured_speed[r.clone()].to_vec()
+            } else {
+                Vec::new()
+            },
         };
         for ch in Channel::ALL {
             *out.channel_mut(ch) = self.channel(ch).map(|v| v[r.clone()].to_vec());
@@ -1030,6 +1078,9 @@ pub enum IssueKind {
     /// Speed changing at an exactly constant rate for `checks.min_linear_s` or longer: a gap
     /// bridged by a straight line (rows kept).
     LinearFill,
+    /// A speed held at exactly one value with no GPS fix: a placeholder, not a measurement
+    /// (rows kept, marked unmeasured, never scored).
+    PlaceholderSpeed,
 }
 
 /// One event found on import, located in the file and in time.
@@ -1752,7 +1803,10 @@ fn import(path: &Path, text: &str, m: &Mapping) -> Result<(Telemetry, ImportRepo
         extra: BTreeMap::new(),
         source_line,
         source_path: Some(path.into()),
+        unmeasured_speed: Vec::new(),
     };
+    // rows without a GPS fix (a missing latitude or longitude), for the placeholder check
+    let mut no_fix = vec![false; keep.len()];
     for (k, s) in sources.iter().enumerate() {
         let mut v: Vec<f64> = keep.iter().map(|&i| values[k][i]).collect();
         if v.iter().all(|x| x.is_nan()) {
@@ -1768,6 +1822,11 @@ fn import(path: &Path, text: &str, m: &Mapping) -> Result<(Telemetry, ImportRepo
                 s.target, s.header
             ));
             continue;
+        }
+        if s.target == "lat_deg" || s.target == "lon_deg" {
+            for (r, x) in v.iter().enumerate() {
+                no_fix[r] |= x.is_nan();
+            }
         }
         fill_missing(&tel.time_s, &mut v, |a, b, how| {
             issues.push(ImportIssue {
@@ -1846,6 +1905,7 @@ fn import(path: &Path, text: &str, m: &Mapping) -> Result<(Telemetry, ImportRepo
     }
 
     speed_checks(&tel, &m.checks, &mut issues);
+    placeholder_speed(&mut tel, &no_fix, &mut issues);
     issues.sort_by_key(|i| (i.row, i.line));
 
     let mut channels_read: Vec<String> = vec!["time_s".into(), "speed_mps".into()];
@@ -1867,6 +1927,56 @@ fn import(path: &Path, text: &str, m: &Mapping) -> Result<(Telemetry, ImportRepo
     };
     Ok((tel, report))
 }
+
+/// Placeholder speeds: a run of at least [`PLACEHOLDER_MIN_ROWS`] rows without a GPS fix
+/// whose speed is exactly the same value above 0 (RAKATA's logger writes 10.0 km/h when it
+/// has no fix). A measured speed has noise; an exactly repeated value with no fix is not a
+/// measurement. The rows are marked in [`Telemetry::unmeasured_speed`] and never scored.
+fn placeholder_speed(tel: &mut Telemetry, no_fix: &[bool], issues: &mut Vec<ImportIssue>) {
+    let n = tel.len();
+    if !no_fix.iter().any(|&x| x) {
+        return;
+    }
+    let v = &tel.speed_mps;
+    let mut marked = vec![false; n];
+    let mut k = 0;
+    while k < n {
+        if !(no_fix[k] && v[k] > 0.0) {
+            k += 1;
+            continue;
+        }
+        let a = k;
+        while k + 1 < n && no_fix[k + 1] && v[k + 1] == v[a] {
+            k += 1;
+        }
+        if k + 1 - a >= PLACEHOLDER_MIN_ROWS {
+            marked[a..=k].iter_mut().for_each(|m| *m = true);
+            issues.push(ImportIssue {
+                kind: IssueKind::PlaceholderSpeed,
+                line: tel.source_line[a],
+                row: a,
+                time_s: tel.time_s[a],
+                message: format!(
+                    "speed held at exactly {:.3} m/s ({:.2} km/h) for {} rows (lines {}–{}, t = {:.1}–{:.1} s) with no GPS fix: a placeholder, not a measurement; these rows are not scored",
+                    v[a],
+                    3.6 * v[a],
+                    k + 1 - a,
+                    tel.source_line[a],
+                    tel.source_line[k],
+                    tel.time_s[a],
+                    tel.time_s[k]
+                ),
+            });
+        }
+        k += 1;
+    }
+    if marked.iter().any(|&m| m) {
+        tel.unmeasured_speed = marked;
+    }
+}
+
+/// Shortest run of identical speeds without a GPS fix taken as a placeholder.
+pub const PLACEHOLDER_MIN_ROWS: usize = 5;
 
 /// Speed jumps and linear fills (see [`Checks`]).
 fn speed_checks(tel: &Telemetry, c: &Checks, issues: &mut Vec<ImportIssue>) {
