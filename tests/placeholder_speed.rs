@@ -63,7 +63,7 @@ fn a_placeholder_speed_is_flagged_and_never_scored() {
         .collect();
     assert_eq!(marked, NO_FIX.collect::<Vec<_>>());
     // the pieces that are scored hold no placeholder row
-    let pieces = tel.measured_pieces();
+    let pieces = tel.measured_pieces(&[]);
     assert_eq!(pieces.len(), 2);
     let rows: usize = pieces.iter().map(|p| p.len()).sum();
     assert_eq!(rows, ROWS - NO_FIX.len());

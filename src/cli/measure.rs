@@ -106,7 +106,12 @@ fn load(a: &MeasureArgs) -> Result<Loaded> {
             data_issues.push(format!("{}:{}: {}", path.display(), i.line, i.message));
         }
         // rows whose speed is not measured are cut out before anything else (never scored)
-        for piece in tel.measured_pieces() {
+        // and a gap the import reported ends a piece (the model does not drive across it)
+        let gaps: Vec<usize> = report
+            .issues_of(ecotwin::measure::telemetry::IssueKind::Gap)
+            .map(|i| i.row)
+            .collect();
+        for piece in tel.measured_pieces(&gaps) {
             let (fixed, log) = corrections::apply(&piece, &corr)?;
             for l in log.iter().filter(|l| l.applied && l.rows_changed > 0) {
                 logs.push(format!("{}: {}", piece.name, l.message));

@@ -199,11 +199,12 @@ impl Telemetry {
         self.unmeasured_speed.get(k).copied().unwrap_or(false)
     }
 
-    /// The log cut at every run of rows whose speed is not measured: the pieces of at least
-    /// 3 rows that are, each a telemetry of its own named `name [t0–t1 s]` (the log itself,
-    /// whole, when every speed is measured).
-    pub fn measured_pieces(&self) -> Vec<Telemetry> {
-        if !self.unmeasured_speed.iter().any(|&u| u) {
+    /// The log cut at every run of rows whose speed is not measured and before every row of
+    /// `breaks` (e.g. the rows after the gaps the import reported, [`IssueKind::Gap`]): the
+    /// pieces of at least 3 rows, each a telemetry of its own named `name [t0–t1 s]` (the log
+    /// itself, whole, when there is nothing to cut).
+    pub fn measured_pieces(&self, breaks: &[usize]) -> Vec<Telemetry> {
+        if !self.unmeasured_speed.iter().any(|&u| u) && breaks.iter().all(|&b| b == 0) {
             return vec![self.clone()];
         }
         let n = self.len();
@@ -211,6 +212,21 @@ impl Telemetry {
         let mut start = None;
         for k in 0..=n {
             let measured = k < n && !self.speed_unmeasured(k);
+            let cut = start.is_some() && breaks.contains(&k);
+            if cut {
+                let a = start.unwrap_or(k);
+                if k - a >= 3 {
+                    let mut piece = self.slice(a..k);
+                    piece.name = format!(
+                        "{} [{:.0}–{:.0} s]",
+                        self.name,
+                        self.time_s[a],
+                        self.time_s[k - 1]
+                    );
+                    out.push(piece);
+                }
+                start = None;
+            }
             match (measured, start) {
                 (true, None) => start = Some(k),
                 (false, Some(a)) => {
