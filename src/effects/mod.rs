@@ -159,6 +159,9 @@ impl Default for Adjust {
 /// Effects with their parameter values, in the order they are folded.
 pub type EffectSet<'a> = [(&'a dyn Effect, Vec<f64>)];
 
+/// Registered effects with their parameter values, owned (a model's list of effects).
+pub type EffectList = Vec<(&'static dyn Effect, Vec<f64>)>;
+
 /// The one place effects are folded: every effect of `set` adds to one [`Adjust`] for the
 /// interval, in order.
 #[inline]

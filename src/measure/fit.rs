@@ -156,14 +156,14 @@ where
             .collect()
     };
     let first = least_squares(
-        &scaled,
+        scaled,
         &to_u(&if has_angle { start(0) } else { base.clone() }),
         &lower,
         &upper,
     );
     let best = if has_angle {
         (1..8).fold(first, |best, k| {
-            let f = least_squares(&scaled, &to_u(&start(k)), &lower, &upper);
+            let f = least_squares(scaled, &to_u(&start(k)), &lower, &upper);
             if f.sse < best.sse {
                 f
             } else {

@@ -10,7 +10,9 @@
 //! of being folded, so that a calibrated car is a plain SEM car file the forward simulation
 //! and `optimize` read as it is.
 
-use crate::effects::{fold, Adjust, Effect, EffectSet, EffectSpec, Interval, ModelKind, Nominal};
+use crate::effects::{
+    fold, Adjust, Effect, EffectList, EffectSet, EffectSpec, Interval, ModelKind, Nominal,
+};
 use crate::error::{Error, Result};
 use crate::vehicle::sem_car::PackPoint;
 use crate::vehicle::{SemCar, SimpleEv, Vehicle};
@@ -156,7 +158,7 @@ impl Model {
 
     /// This model without its folded effects, and those effects in order (to refit them
     /// jointly with new ones). Effects absorbed into a SEM car's parameters stay in the car.
-    pub fn release_folded(&self) -> (Model, Vec<(&'static dyn Effect, Vec<f64>)>) {
+    pub fn release_folded(&self) -> (Model, EffectList) {
         let mut base = self.clone();
         let folded = std::mem::take(&mut base.effects);
         (base, folded)
