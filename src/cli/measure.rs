@@ -40,6 +40,11 @@ pub struct MeasureArgs {
     /// Energy window of the diagnosis [s] (1 to 3600).
     #[arg(long, default_value_t = DiagnoseSettings::default().window_s, allow_negative_numbers = true)]
     pub window_s: f64,
+    /// Do not use logged auxiliary power channels (`*_power_w` in the mapping's `[extra]`,
+    /// e.g. the BMW i3's heater and A/C) as known loads; by default they are added to the
+    /// model's power and the residual is judged after them.
+    #[arg(long)]
+    pub ignore_logged_loads: bool,
     /// Print one JSON object.
     #[arg(long)]
     pub json: bool,
@@ -116,7 +121,17 @@ fn load(a: &MeasureArgs) -> Result<Loaded> {
             for l in log.iter().filter(|l| l.applied && l.rows_changed > 0) {
                 logs.push(format!("{}: {}", piece.name, l.message));
             }
-            let trip = Trip::from_telemetry(&fixed, &model, &[])?;
+            let known: Vec<String> = if a.ignore_logged_loads {
+                Vec::new()
+            } else {
+                fixed
+                    .extra
+                    .keys()
+                    .filter(|k| ecotwin::measure::trip::is_known_load(k))
+                    .cloned()
+                    .collect()
+            };
+            let trip = Trip::from_telemetry(&fixed, &model, &known)?;
             if trip.measured_j.is_none() {
                 data_issues.push(format!(
                     "{}: no measured energy (no battery_power_w, nor battery_voltage_v with battery_current_a): this trip is not scored",

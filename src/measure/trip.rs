@@ -288,3 +288,39 @@ fn smooth_curvature(iv: &mut [Interval], sigma_m: f64) {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::vehicle::{presets, Vehicle};
+
+    #[test]
+    fn a_logged_auxiliary_load_is_added_to_the_model_power() {
+        let Vehicle::SimpleEv(ev) = presets::vehicle("minibus-ev").unwrap() else {
+            unreachable!("minibus-ev is a simple EV")
+        };
+        let model = Model::simple(ev).unwrap();
+        let n = 121;
+        let t: Vec<f64> = (0..n).map(|k| k as f64).collect();
+        let v: Vec<f64> = t.iter().map(|t| 8.0 + 2.0 * (t / 9.0).sin()).collect();
+        let mut tel = Telemetry::new("loads", t, v).unwrap();
+        tel.battery_power_w = Some(vec![20_000.0; n]);
+        tel.extra.insert("heating_power_w".into(), vec![1_800.0; n]);
+        tel.extra.insert("aircon_power_w".into(), vec![-5.0; n]); // a sensor offset: not a load
+        tel.extra.insert("motor_torque_nm".into(), vec![90.0; n]); // not a power channel
+        let names: Vec<String> = tel
+            .extra
+            .keys()
+            .filter(|k| is_known_load(k))
+            .cloned()
+            .collect();
+        assert_eq!(names, vec!["aircon_power_w", "heating_power_w"]);
+        let with = Trip::from_telemetry(&tel, &model, &names).unwrap();
+        let without = Trip::from_telemetry(&tel, &model, &[]).unwrap();
+        assert_eq!(with.known_loads, names);
+        let e = |t: &Trip| t.model_j(&model).iter().sum::<f64>();
+        // 1 800 W for 120 s; the negative A/C reading is clipped at 0
+        assert!((e(&with) - e(&without) - 1_800.0 * 120.0).abs() < 1e-6);
+        assert_eq!(with.measured_j, without.measured_j);
+    }
+}
