@@ -74,7 +74,10 @@ fn ga_plan(
         ..GaSettings::default()
     };
     let termination = Termination {
-        max_generations: args.run.generations,
+        max_generations: args
+            .run
+            .generations
+            .unwrap_or(super::optimize::DEFAULT_GENERATIONS),
         ..Termination::default()
     };
     let r = ga::run_from(&problem, &settings, seeded, &termination, &mut [])?;
@@ -250,10 +253,13 @@ fn write(
 fn print(p: &Prepared, rows: &[Row], out: &mut dyn Write) -> Result<()> {
     writeln!(
         out,
-        "every method on {} ({} lap(s), limit {:.1} s), each plan re-simulated by the twin",
+        "every method on {} ({}, {}), each plan re-simulated by the twin",
         p.track.meta.name,
-        p.track.meta.laps,
-        p.track.time_limit_s().unwrap_or(f64::NAN)
+        super::optimum::laps_text(p.track.meta.laps),
+        p.track
+            .time_limit_s()
+            .map(|t| format!("limit {t:.1} s"))
+            .unwrap_or_else(|| "no time limit".to_string())
     )?;
     writeln!(
         out,

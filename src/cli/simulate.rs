@@ -168,7 +168,7 @@ pub fn check_range(flag: &str, value: f64, lo: f64, hi: f64) -> Result<()> {
 }
 
 /// A `--cycle` argument: a file when it names one, else a built-in cycle.
-fn load_cycle(arg: &str) -> Result<SpeedTrace> {
+pub(crate) fn load_cycle(arg: &str) -> Result<SpeedTrace> {
     if super::is_file_arg(arg) {
         Ok(SpeedTrace::from_csv(std::path::Path::new(arg))?)
     } else {
@@ -353,11 +353,34 @@ pub fn print_summary(s: &Summary, out: &mut dyn Write) -> Result<()> {
     } else {
         "no limit set".to_string()
     };
-    writeln!(
-        out,
-        "  peak battery      {:>10.2} A  ({limit})",
-        s.max_battery_current_a
-    )?;
+    match s.current_window_s {
+        Some(window_s) => {
+            writeln!(
+                out,
+                "  battery current   {:>10.2} A  (largest mean over {window_s:.0} s; {limit})",
+                s.max_battery_current_a
+            )?;
+            writeln!(
+                out,
+                "  peak battery      {:>10.2} A  (instantaneous, not judged)",
+                s.peak_battery_current_a
+            )?;
+            if let (Some(rms), Some(cont)) =
+                (s.max_rms_battery_current_a, s.continuous_current_limit_a)
+            {
+                writeln!(
+                    out,
+                    "  RMS current       {:>10.2} A  (continuous rating {cont:.1} A)",
+                    rms
+                )?;
+            }
+        }
+        None => writeln!(
+            out,
+            "  peak battery      {:>10.2} A  ({limit})",
+            s.max_battery_current_a
+        )?,
+    }
     writeln!(out, "  final SoC         {:>10.4}", s.final_soc)?;
     writeln!(
         out,
