@@ -141,3 +141,42 @@ fn a_placeholder_speed_is_flagged_and_never_scored() {
         "scored {scored_s} s of {total_s} s with {placeholder_s} s of placeholder: {f}"
     );
 }
+
+#[test]
+fn forward_compare_says_it_leaves_out_the_files_effects() {
+    let dir = tempfile::tempdir().unwrap();
+    let log = dir.path().join("datalog.csv");
+    std::fs::write(&log, rakata_log()).unwrap();
+    let bin = env!("CARGO_BIN_EXE_ecotwin");
+    let shown = Command::new(bin)
+        .args(["vehicle", "show", "sem-uc"])
+        .output()
+        .unwrap();
+    assert!(shown.status.success());
+    let car = format!(
+        "{}\n[[effect]]\nname = \"aux\"\n[effect.params]\nextra_w = 5.0\n",
+        String::from_utf8_lossy(&shown.stdout)
+    );
+    let path = dir.path().join("car.toml");
+    std::fs::write(&path, car).unwrap();
+    let out = Command::new(bin)
+        .args(["compare", "--vehicle", path.to_str().unwrap()])
+        .args([
+            "--mapping",
+            "rakata-sem",
+            "--telemetry",
+            log.to_str().unwrap(),
+        ])
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(
+        text.contains("does not model the file's effects (aux)"),
+        "{text}"
+    );
+}

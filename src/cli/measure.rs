@@ -271,6 +271,19 @@ fn run_forward_compare(
         }
         rows.extend(ecotwin::measure::forward::forward_compare(car, &tel)?);
     }
+    // effects the car file lists besides its own parameters (e.g. an idle draw fitted by
+    // calibrate) are applied by diagnose and calibrate, not by the forward simulation: say so
+    if !car.params.effects.is_empty() {
+        let names: Vec<&str> = car.params.effects.iter().map(|e| e.name.as_str()).collect();
+        issues.insert(
+            0,
+            format!(
+                "{}: the forward simulation does not model the file's effects ({}); this comparison leaves them out (diagnose and calibrate apply them, in backward mode)",
+                a.vehicle,
+                names.join(", ")
+            ),
+        );
+    }
     let (m, s): (f64, f64) = rows.iter().fold((0.0, 0.0), |(m, s), r| {
         (m + r.energy_measured_j, s + r.energy_model_j)
     });
