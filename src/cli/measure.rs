@@ -45,6 +45,10 @@ pub struct MeasureArgs {
     /// model's power and the residual is judged after them.
     #[arg(long)]
     pub ignore_logged_loads: bool,
+    /// Trip table (CSV with a header `trip,mass_kg`): the mass of each trip by its file stem
+    /// (the vehicle plus that day's driver and payload); other trips keep the vehicle's mass.
+    #[arg(long)]
+    pub trip_table: Option<PathBuf>,
     /// Print one JSON object.
     #[arg(long)]
     pub json: bool,
@@ -101,6 +105,10 @@ fn load(a: &MeasureArgs) -> Result<Loaded> {
         }
     };
     super::simulate::check_range("--window-s", a.window_s, 1.0, 3600.0)?;
+    let table = match &a.trip_table {
+        Some(p) => ecotwin::measure::trip::read_trip_table(p)?,
+        None => Default::default(),
+    };
     let mut trips = Vec::new();
     let mut data_issues = Vec::new();
     let mut logs = Vec::new();
@@ -131,7 +139,10 @@ fn load(a: &MeasureArgs) -> Result<Loaded> {
                     .cloned()
                     .collect()
             };
-            let trip = Trip::from_telemetry(&fixed, &model, &known)?;
+            let mut trip = Trip::from_telemetry(&fixed, &model, &known)?;
+            if let Some(&m) = table.get(&tel.name) {
+                trip = trip.with_mass(ecotwin::measure::trip::TripMass::Table(m));
+            }
             if trip.measured_j.is_none() {
                 data_issues.push(format!(
                     "{}: no measured energy (no battery_power_w, nor battery_voltage_v with battery_current_a): this trip is not scored",
@@ -141,6 +152,18 @@ fn load(a: &MeasureArgs) -> Result<Loaded> {
             }
             trips.push(trip);
         }
+    }
+    let names: Vec<String> = a
+        .telemetry
+        .iter()
+        .filter_map(|p| p.file_stem().map(|s| s.to_string_lossy().into_owned()))
+        .collect();
+    if let Some(t) = table.keys().find(|t| !names.contains(t)) {
+        bail!(
+            "{}: trip `{t}` is not one of the --telemetry files (their names: {})",
+            a.trip_table.as_deref().unwrap_or(Path::new("")).display(),
+            names.join(", ")
+        );
     }
     if unmeasured.len() == trips.len() {
         bail!(

@@ -79,6 +79,57 @@ fn wrap_pi(a: f64) -> f64 {
     }
 }
 
+/// A trip table: the mass of each trip [kg] by trip name (the log's file stem), read from a
+/// CSV file with a header `trip,mass_kg` (e.g. the vehicle plus that day's driver and
+/// payload). Errors name the file and the 1-based line.
+pub fn read_trip_table(path: &std::path::Path) -> Result<std::collections::BTreeMap<String, f64>> {
+    let text = std::fs::read_to_string(path).map_err(|e| Error::Parse {
+        path: path.into(),
+        message: format!("cannot read the trip table: {e}"),
+    })?;
+    let bad = |line: usize, message: String| Error::Parse {
+        path: path.into(),
+        message: format!("line {line}: {message}"),
+    };
+    let mut lines = text
+        .lines()
+        .enumerate()
+        .filter(|(_, l)| !l.trim().is_empty());
+    match lines.next() {
+        Some((_, h)) if h.split(',').map(str::trim).eq(["trip", "mass_kg"]) => {}
+        Some((i, h)) => return Err(bad(i + 1, format!("header `{h}`: expected `trip,mass_kg`"))),
+        None => {
+            return Err(bad(
+                1,
+                "empty file: expected a header `trip,mass_kg`".into(),
+            ))
+        }
+    }
+    let mut out = std::collections::BTreeMap::new();
+    for (i, l) in lines {
+        let cells: Vec<&str> = l.split(',').map(str::trim).collect();
+        let [trip, mass] = cells[..] else {
+            return Err(bad(
+                i + 1,
+                format!("`{l}`: expected two cells, trip,mass_kg"),
+            ));
+        };
+        let m: f64 = mass
+            .parse()
+            .map_err(|_| bad(i + 1, format!("mass_kg `{mass}` is not a number")))?;
+        if !(10.0..=100_000.0).contains(&m) {
+            return Err(bad(
+                i + 1,
+                format!("mass_kg = {mass}: expected a vehicle mass from 10 to 100000 kg"),
+            ));
+        }
+        if out.insert(trip.to_string(), m).is_some() {
+            return Err(bad(i + 1, format!("trip `{trip}` is listed twice")));
+        }
+    }
+    Ok(out)
+}
+
 /// Whether an extra channel is an auxiliary load: its name ends in `_power_w`.
 pub fn is_known_load(name: &str) -> bool {
     name.ends_with("_power_w")
@@ -293,6 +344,49 @@ fn smooth_curvature(iv: &mut [Interval], sigma_m: f64) {
 mod tests {
     use super::*;
     use crate::vehicle::{presets, Vehicle};
+
+    #[test]
+    fn a_trip_table_is_read_and_bad_rows_are_named() {
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("trips.csv");
+        std::fs::write(&p, "trip,mass_kg\nTripA01,1365\nTripB02, 1455.5\n").unwrap();
+        let t = read_trip_table(&p).unwrap();
+        assert_eq!(t["TripA01"], 1365.0);
+        assert_eq!(t["TripB02"], 1455.5);
+        for (text, expected) in [
+            (
+                "trip,mass\nA,1\n",
+                "line 1: header `trip,mass`: expected `trip,mass_kg`",
+            ),
+            (
+                "trip,mass_kg\nA,heavy\n",
+                "line 2: mass_kg `heavy` is not a number",
+            ),
+            (
+                "trip,mass_kg\nA,1e9\n",
+                "line 2: mass_kg = 1e9: expected a vehicle mass from 10 to 100000 kg",
+            ),
+            (
+                "trip,mass_kg\nA,1300\nA,1400\n",
+                "line 3: trip `A` is listed twice",
+            ),
+        ] {
+            std::fs::write(&p, text).unwrap();
+            let e = read_trip_table(&p).unwrap_err().to_string();
+            assert_eq!(e, format!("{}: {expected}", p.display()));
+        }
+        // the trip's intervals take the table's mass
+        let Vehicle::SimpleEv(ev) = presets::vehicle("minibus-ev").unwrap() else {
+            unreachable!("minibus-ev is a simple EV")
+        };
+        let model = Model::simple(ev).unwrap();
+        let tel = Telemetry::new("A", vec![0.0, 1.0, 2.0, 3.0], vec![1.0, 2.0, 3.0, 3.0]).unwrap();
+        let trip = Trip::from_telemetry(&tel, &model, &[])
+            .unwrap()
+            .with_mass(TripMass::Table(3000.0));
+        assert!(trip.intervals.iter().all(|iv| iv.mass_kg == 3000.0));
+        assert_eq!(trip.mass, TripMass::Table(3000.0));
+    }
 
     #[test]
     fn a_logged_auxiliary_load_is_added_to_the_model_power() {
