@@ -30,6 +30,8 @@ enum Command {
     Diagnose(cli::measure::MeasureArgs),
     /// Fit effects to logged trips and write the calibrated vehicle.
     Calibrate(cli::measure::CalibrateArgs),
+    /// The loop in one command: diagnose, add the top effect, calibrate, repeat; a table of steps.
+    Explain(cli::explain::ExplainArgs),
     /// Simulate one run: a strategy on a track (forward) or a speed trace (backward).
     Simulate(cli::simulate::SimulateArgs),
     /// Write measured-style logs from the twin with a hidden effect and sensor trouble.
@@ -85,6 +87,7 @@ fn run(cli: Cli, out: &mut dyn Write) -> anyhow::Result<Outcome> {
         Command::Compare(args) => done(cli::measure::run_compare(&args, out)),
         Command::Diagnose(args) => done(cli::measure::run_diagnose(&args, out)),
         Command::Calibrate(args) => done(cli::measure::run_calibrate(&args, out)),
+        Command::Explain(args) => done(cli::explain::run_explain(&args, out)),
         Command::Synth(args) => done(cli::synth::run(&args, out)),
         Command::Presets => done(cli::presets_cmd::list(out)),
         Command::Report(args) => done(cli::report::run(&args, out)),

@@ -219,3 +219,52 @@ fn the_default_choice_never_sees_the_test_trips() {
         .collect();
     assert_eq!(fitted, vec!["aux"], "{c}");
 }
+
+/// `ecotwin explain` runs the same loop in one command and stops when nothing is significant.
+fn explain_steps(vehicle: &str, trips: &[String], out: &Path) -> (Vec<String>, Vec<f64>, String) {
+    let e = json(&with_trips(
+        &["explain", "--vehicle", vehicle],
+        trips,
+        &["--out", out.to_str().unwrap(), "--json"],
+    ));
+    let steps = e["steps"].as_array().unwrap();
+    let names = steps
+        .iter()
+        .map(|s| s["effect"].as_str().unwrap().to_string())
+        .collect();
+    let mut errors = vec![e["start_train"]["mean_abs_trip_error_pct"]
+        .as_f64()
+        .unwrap()];
+    errors.extend(
+        steps
+            .iter()
+            .map(|s| s["train"]["mean_abs_trip_error_pct"].as_f64().unwrap()),
+    );
+    (names, errors, e["stopped"].as_str().unwrap().to_string())
+}
+
+#[test]
+fn explain_names_the_hidden_effect_and_stops() {
+    let dir = tempfile::tempdir().unwrap();
+    let trips = synth(dir.path(), "aux", &["extra_w=1500"], 3, 11);
+    let v = dir.path().join("vehicle.json");
+    let (names, errors, stopped) =
+        explain_steps(v.to_str().unwrap(), &trips, &dir.path().join("x.toml"));
+    assert_eq!(names, vec!["aux"], "{stopped}");
+    assert!(errors[1] < 0.5 * errors[0], "{errors:?}");
+    assert!(stopped.starts_with("nothing significant"), "{stopped}");
+    let Some(dev) = dev_v2() else { return };
+    let case = dev.join("case_08");
+    let trips: Vec<String> = (1..=4)
+        .map(|k| case.join(format!("trip_{k:02}.csv")).display().to_string())
+        .collect();
+    let v = case.join("vehicle.json");
+    let (mut names, errors, stopped) =
+        explain_steps(v.to_str().unwrap(), &trips, &dir.path().join("y.toml"));
+    names.sort();
+    let mut truth = answer_names(&dev, "case_08");
+    truth.sort();
+    assert_eq!(names, truth, "{errors:?} {stopped}");
+    assert!(errors.windows(2).all(|w| w[1] < w[0]), "{errors:?}");
+    assert!(stopped.starts_with("nothing significant"), "{stopped}");
+}

@@ -86,14 +86,14 @@ fn load_mapping(a: &MeasureArgs) -> Result<Option<Mapping>> {
     })
 }
 
-struct Loaded {
-    model: Model,
-    trips: Vec<Trip>,
-    data_issues: Vec<String>,
-    corrections: Vec<String>,
+pub(super) struct Loaded {
+    pub(super) model: Model,
+    pub(super) trips: Vec<Trip>,
+    pub(super) data_issues: Vec<String>,
+    pub(super) corrections: Vec<String>,
 }
 
-fn load(a: &MeasureArgs) -> Result<Loaded> {
+pub(super) fn load(a: &MeasureArgs) -> Result<Loaded> {
     let model = Model::new(&super::load_vehicle(&a.vehicle)?)?;
     let mapping = load_mapping(a)?;
     let corr = if a.no_corrections {
@@ -465,7 +465,7 @@ pub fn run_compare(a: &MeasureArgs, out: &mut dyn Write) -> Result<()> {
     print_notes(&l, out)
 }
 
-fn print_notes(l: &Loaded, out: &mut dyn Write) -> Result<()> {
+pub(super) fn print_notes(l: &Loaded, out: &mut dyn Write) -> Result<()> {
     if !l.corrections.is_empty() {
         writeln!(out, "\ndata corrections applied:")?;
         for c in &l.corrections {
@@ -594,7 +594,7 @@ fn diagnose_plots(
 
 /// A number for a table: four significant digits, in scientific notation when it is very
 /// small or large (a cornering drag of 2.2e-5 rad/N must not print as 0.00000).
-fn num(x: f64) -> String {
+pub(super) fn num(x: f64) -> String {
     let a = x.abs();
     if x == 0.0 || (1e-2..1e5).contains(&a) {
         format!("{:.4}", x)
@@ -620,19 +620,38 @@ struct CalibrateOut<'a> {
     vehicle_file: &'a Path,
 }
 
-pub fn run_calibrate(a: &CalibrateArgs, out: &mut dyn Write) -> Result<()> {
-    let l = load(&a.common)?;
-    for &i in &a.test {
-        if i == 0 || i > l.trips.len() {
+/// The calibrated model as a vehicle file (TOML), its description naming the effects added.
+pub(super) fn vehicle_toml(model: &Model, added: &[String]) -> Result<String> {
+    Ok(match &model.to_vehicle()? {
+        Vehicle::SimpleEv(ev) => {
+            let mut ev = ev.clone();
+            ev.description = format!("{} — calibrated with {}", ev.description, added.join(", "));
+            ecotwin::io::finite::check("calibrated vehicle", &ev)?;
+            toml::to_string(&ev)?
+        }
+        Vehicle::SemCar(car) => {
+            let mut p = car.params.clone();
+            p.description = format!("{} — calibrated with {}", p.description, added.join(", "));
+            ecotwin::io::finite::check("calibrated vehicle", &p)?;
+            toml::to_string(&p)?
+        }
+        other => bail!("calibrate: cannot write a {} vehicle", other.name()),
+    })
+}
+
+/// The trips split by `--test` (1-based numbers of held-out trips) into training and test.
+pub(super) fn split_trips(trips: &[Trip], held_out: &[usize]) -> Result<(Vec<Trip>, Vec<Trip>)> {
+    for &i in held_out {
+        if i == 0 || i > trips.len() {
             bail!(
                 "--test {i}: expected a trip number from 1 to {}",
-                l.trips.len()
+                trips.len()
             );
         }
     }
     let (mut train, mut test) = (Vec::new(), Vec::new());
-    for (i, t) in l.trips.iter().enumerate() {
-        if a.test.contains(&(i + 1)) {
+    for (i, t) in trips.iter().enumerate() {
+        if held_out.contains(&(i + 1)) {
             test.push(t.clone());
         } else {
             train.push(t.clone());
@@ -641,6 +660,12 @@ pub fn run_calibrate(a: &CalibrateArgs, out: &mut dyn Write) -> Result<()> {
     if train.is_empty() {
         bail!("every trip is held out for testing: keep at least one for training");
     }
+    Ok((train, test))
+}
+
+pub fn run_calibrate(a: &CalibrateArgs, out: &mut dyn Write) -> Result<()> {
+    let l = load(&a.common)?;
+    let (train, test) = split_trips(&l.trips, &a.test)?;
     // the default choice sees the training trips only: a test trip never influences what is fitted
     let names: Vec<String> = if a.effects.is_empty() {
         let settings = DiagnoseSettings {
@@ -667,22 +692,7 @@ pub fn run_calibrate(a: &CalibrateArgs, out: &mut dyn Write) -> Result<()> {
         OwnEffects::Refit
     };
     let cal = calibrate_with(&l.model, &effects, &train, &test, a.common.window_s, own)?;
-    let calibrated = cal.calibrated.to_vehicle()?;
-    let text = match &calibrated {
-        Vehicle::SimpleEv(ev) => {
-            let mut ev = ev.clone();
-            ev.description = format!("{} — calibrated with {}", ev.description, names.join(", "));
-            ecotwin::io::finite::check("calibrated vehicle", &ev)?;
-            toml::to_string(&ev)?
-        }
-        Vehicle::SemCar(car) => {
-            let mut p = car.params.clone();
-            p.description = format!("{} — calibrated with {}", p.description, names.join(", "));
-            ecotwin::io::finite::check("calibrated vehicle", &p)?;
-            toml::to_string(&p)?
-        }
-        other => bail!("calibrate: cannot write a {} vehicle", other.name()),
-    };
+    let text = vehicle_toml(&cal.calibrated, &names)?;
     let mut files = Staged::new();
     files.write(&a.out, text.as_bytes())?;
     let mut figure = None;

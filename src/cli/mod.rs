@@ -2,6 +2,7 @@
 
 pub mod compare;
 pub mod cuesheet;
+pub mod explain;
 pub mod measure;
 pub mod optimize;
 pub mod optimum;

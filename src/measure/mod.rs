@@ -158,6 +158,7 @@ pub mod calibrate;
 pub mod compare;
 pub mod diagnose;
 pub mod evidence;
+pub mod explain;
 pub mod fit;
 pub mod forward;
 pub mod model;
