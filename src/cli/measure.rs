@@ -7,19 +7,22 @@ use anyhow::{bail, Result};
 use clap::Args;
 use ecotwin::effects::{self, Effect};
 use ecotwin::io::staged::Staged;
-use ecotwin::measure::calibrate::calibrate;
+use ecotwin::measure::calibrate::{calibrate_with, OwnEffects};
 use ecotwin::measure::compare::compare;
 use ecotwin::measure::corrections::{self, Corrections};
 use ecotwin::measure::diagnose::{diagnose, DiagnoseSettings};
+use ecotwin::measure::model::Model;
 use ecotwin::measure::telemetry::{Mapping, Telemetry};
-use ecotwin::measure::trip::{EffectSet, Trip};
-use ecotwin::vehicle::{SimpleEv, Vehicle};
+use ecotwin::measure::trip::Trip;
+use ecotwin::vehicle::Vehicle;
 use serde::Serialize;
 
 /// Arguments shared by the measurement commands.
 #[derive(Debug, Args)]
 pub struct MeasureArgs {
-    /// Vehicle file (.toml, or .json for a flat simple EV) or preset; a simple EV.
+    /// Vehicle file (.toml, or .json for a flat simple EV) or preset: a simple EV, or a SEM
+    /// car (judged in backward mode from the logged speed; `compare` runs it forward from the
+    /// logged throttle). The effects the file lists are applied.
     #[arg(long)]
     pub vehicle: String,
     /// Telemetry CSV files (several trips are judged together).
@@ -37,6 +40,15 @@ pub struct MeasureArgs {
     /// Energy window of the diagnosis [s] (1 to 3600).
     #[arg(long, default_value_t = DiagnoseSettings::default().window_s, allow_negative_numbers = true)]
     pub window_s: f64,
+    /// Do not use logged auxiliary power channels (`*_power_w` in the mapping's `[extra]`,
+    /// e.g. the BMW i3's heater and A/C) as known loads; by default they are added to the
+    /// model's power and the residual is judged after them.
+    #[arg(long)]
+    pub ignore_logged_loads: bool,
+    /// Trip table (CSV with a header `trip,mass_kg`): the mass of each trip by its file stem
+    /// (the vehicle plus that day's driver and payload); other trips keep the vehicle's mass.
+    #[arg(long)]
+    pub trip_table: Option<PathBuf>,
     /// Print one JSON object.
     #[arg(long)]
     pub json: bool,
@@ -55,6 +67,10 @@ pub struct CalibrateArgs {
     /// 1-based indices of the --telemetry trips held out for testing (e.g. --test 3).
     #[arg(long, value_delimiter = ',')]
     pub test: Vec<usize>,
+    /// Keep the effects the vehicle file already carries at their values (default: refit
+    /// them jointly with the new ones, starting from the file's values).
+    #[arg(long)]
+    pub freeze: bool,
     /// Where to write the calibrated vehicle.
     #[arg(long, default_value = "out/calibrated-vehicle.toml")]
     pub out: PathBuf,
@@ -70,20 +86,15 @@ fn load_mapping(a: &MeasureArgs) -> Result<Option<Mapping>> {
     })
 }
 
-struct Loaded {
-    ev: SimpleEv,
-    trips: Vec<Trip>,
-    data_issues: Vec<String>,
-    corrections: Vec<String>,
+pub(super) struct Loaded {
+    pub(super) model: Model,
+    pub(super) trips: Vec<Trip>,
+    pub(super) data_issues: Vec<String>,
+    pub(super) corrections: Vec<String>,
 }
 
-fn load(a: &MeasureArgs) -> Result<Loaded> {
-    let Vehicle::SimpleEv(ev) = super::load_vehicle(&a.vehicle)? else {
-        bail!(
-            "vehicle `{}` is a SEM car: compare/diagnose/calibrate work on simple-EV models of logged trips (kind = \"simple_ev\")",
-            a.vehicle
-        );
-    };
+pub(super) fn load(a: &MeasureArgs) -> Result<Loaded> {
+    let model = Model::new(&super::load_vehicle(&a.vehicle)?)?;
     let mapping = load_mapping(a)?;
     let corr = if a.no_corrections {
         Corrections::none()
@@ -94,6 +105,10 @@ fn load(a: &MeasureArgs) -> Result<Loaded> {
         }
     };
     super::simulate::check_range("--window-s", a.window_s, 1.0, 3600.0)?;
+    let table = match &a.trip_table {
+        Some(p) => ecotwin::measure::trip::read_trip_table(p)?,
+        None => Default::default(),
+    };
     let mut trips = Vec::new();
     let mut data_issues = Vec::new();
     let mut logs = Vec::new();
@@ -103,19 +118,52 @@ fn load(a: &MeasureArgs) -> Result<Loaded> {
         for i in &report.issues {
             data_issues.push(format!("{}:{}: {}", path.display(), i.line, i.message));
         }
-        let (fixed, log) = corrections::apply(&tel, &corr)?;
-        for l in log.iter().filter(|l| l.applied && l.rows_changed > 0) {
-            logs.push(format!("{}: {}", tel.name, l.message));
+        // rows whose speed is not measured are cut out before anything else (never scored)
+        // and a gap the import reported ends a piece (the model does not drive across it)
+        let gaps: Vec<usize> = report
+            .issues_of(ecotwin::measure::telemetry::IssueKind::Gap)
+            .map(|i| i.row)
+            .collect();
+        for piece in tel.measured_pieces(&gaps) {
+            let (fixed, log) = corrections::apply(&piece, &corr)?;
+            for l in log.iter().filter(|l| l.applied && l.rows_changed > 0) {
+                logs.push(format!("{}: {}", piece.name, l.message));
+            }
+            let known: Vec<String> = if a.ignore_logged_loads {
+                Vec::new()
+            } else {
+                fixed
+                    .extra
+                    .keys()
+                    .filter(|k| ecotwin::measure::trip::is_known_load(k))
+                    .cloned()
+                    .collect()
+            };
+            let mut trip = Trip::from_telemetry(&fixed, &model, &known)?;
+            if let Some(&m) = table.get(&tel.name) {
+                trip = trip.with_mass(ecotwin::measure::trip::TripMass::Table(m));
+            }
+            if trip.measured_j.is_none() {
+                data_issues.push(format!(
+                    "{}: no measured energy (no battery_power_w, nor battery_voltage_v with battery_current_a): this trip is not scored",
+                    path.display()
+                ));
+                unmeasured.push(path.display().to_string());
+            }
+            trips.push(trip);
         }
-        let trip = Trip::from_telemetry(&fixed, ev.mass_kg)?;
-        if trip.measured_j.is_none() {
-            data_issues.push(format!(
-                "{}: no measured energy (no battery_power_w, nor battery_voltage_v with battery_current_a): this trip is not scored",
-                path.display()
-            ));
-            unmeasured.push(path.display().to_string());
-        }
-        trips.push(trip);
+    }
+    let names: Vec<String> = a
+        .telemetry
+        .iter()
+        .filter_map(|p| p.file_stem().map(|s| s.to_string_lossy().into_owned()))
+        .collect();
+    if let Some(t) = table.keys().find(|t| !names.contains(t)) {
+        bail!(
+            "{}: trip `{t}` is not one of the --telemetry files (their names: {})",
+            a.trip_table.as_deref().unwrap_or(Path::new("")).display(),
+            names.join(", ")
+        );
     }
     if unmeasured.len() == trips.len() {
         bail!(
@@ -126,7 +174,7 @@ fn load(a: &MeasureArgs) -> Result<Loaded> {
         );
     }
     Ok(Loaded {
-        ev,
+        model,
         trips,
         data_issues,
         corrections: logs,
@@ -158,7 +206,6 @@ fn save(
 fn compare_plots(
     files: &mut Staged,
     l: &Loaded,
-    effects: &EffectSet,
     c: &ecotwin::measure::compare::Comparison,
     dir: &Path,
 ) -> Result<Vec<PathBuf>> {
@@ -167,7 +214,7 @@ fn compare_plots(
         let Some(meas) = &trip.measured_j else {
             continue;
         };
-        let model = trip.model_j(&l.ev, effects);
+        let model = trip.model_j(&l.model);
         let t: Vec<f64> = trip
             .t_start_s
             .iter()
@@ -247,6 +294,19 @@ fn run_forward_compare(
         }
         rows.extend(ecotwin::measure::forward::forward_compare(car, &tel)?);
     }
+    // effects the car file lists besides its own parameters (e.g. an idle draw fitted by
+    // calibrate) are applied by diagnose and calibrate, not by the forward simulation: say so
+    if !car.params.effects.is_empty() {
+        let names: Vec<&str> = car.params.effects.iter().map(|e| e.name.as_str()).collect();
+        issues.insert(
+            0,
+            format!(
+                "{}: the forward simulation does not model the file's effects ({}); this comparison leaves them out (diagnose and calibrate apply them, in backward mode)",
+                a.vehicle,
+                names.join(", ")
+            ),
+        );
+    }
     let (m, s): (f64, f64) = rows.iter().fold((0.0, 0.0), |(m, s), r| {
         (m + r.energy_measured_j, s + r.energy_model_j)
     });
@@ -299,6 +359,13 @@ fn run_forward_compare(
     for i in issues.iter().take(10) {
         writeln!(out, "  data: {i}")?;
     }
+    if issues.len() > 10 {
+        writeln!(
+            out,
+            "  … and {} more data issues (all of them in --json)",
+            issues.len() - 10
+        )?;
+    }
     Ok(())
 }
 
@@ -307,8 +374,7 @@ pub fn run_compare(a: &MeasureArgs, out: &mut dyn Write) -> Result<()> {
         return run_forward_compare(a, &car, out);
     }
     let l = load(a)?;
-    let effects = vehicle_effects(&l.ev)?;
-    let c = compare(&l.ev, &l.trips, &effects, 1000.0);
+    let c = compare(&l.model, &l.trips, 1000.0);
     let o = CompareOut {
         comparison: &c,
         corrections: &l.corrections,
@@ -317,7 +383,7 @@ pub fn run_compare(a: &MeasureArgs, out: &mut dyn Write) -> Result<()> {
     let json = super::json("comparison", &o)?;
     let mut files = Staged::new();
     let figures = match &a.plot {
-        Some(dir) => compare_plots(&mut files, &l, &effects, &c, dir)?,
+        Some(dir) => compare_plots(&mut files, &l, &c, dir)?,
         None => Vec::new(),
     };
     files.commit()?;
@@ -399,7 +465,7 @@ pub fn run_compare(a: &MeasureArgs, out: &mut dyn Write) -> Result<()> {
     print_notes(&l, out)
 }
 
-fn print_notes(l: &Loaded, out: &mut dyn Write) -> Result<()> {
+pub(super) fn print_notes(l: &Loaded, out: &mut dyn Write) -> Result<()> {
     if !l.corrections.is_empty() {
         writeln!(out, "\ndata corrections applied:")?;
         for c in &l.corrections {
@@ -416,18 +482,14 @@ fn print_notes(l: &Loaded, out: &mut dyn Write) -> Result<()> {
             writeln!(out, "  {c}")?;
         }
         if l.data_issues.len() > 10 {
-            writeln!(out, "  … and {} more", l.data_issues.len() - 10)?;
+            writeln!(
+                out,
+                "  … and {} more (all of them in --json)",
+                l.data_issues.len() - 10
+            )?;
         }
     }
     Ok(())
-}
-
-/// The effects already listed in a vehicle file.
-fn vehicle_effects(ev: &SimpleEv) -> Result<Vec<(&'static dyn Effect, Vec<f64>)>> {
-    ev.effects
-        .iter()
-        .map(|s| s.resolve(&ev.name).map_err(Into::into))
-        .collect()
 }
 
 #[derive(Serialize)]
@@ -444,7 +506,7 @@ pub fn run_diagnose(a: &MeasureArgs, out: &mut dyn Write) -> Result<()> {
         window_s: a.window_s,
         ..DiagnoseSettings::default()
     };
-    let d = diagnose(&l.ev, &l.trips, &settings);
+    let d = diagnose(&l.model, &l.trips, &settings);
     let o = DiagnoseOut {
         diagnosis: &d,
         corrections: &l.corrections,
@@ -474,6 +536,19 @@ pub fn run_diagnose(a: &MeasureArgs, out: &mut dyn Write) -> Result<()> {
             if c.significant { "yes" } else { "no" },
             c.mean_abs_trip_error_pct
         )?;
+    }
+    let flagged: Vec<_> = d
+        .effects
+        .iter()
+        .filter(|c| !c.warnings.is_empty())
+        .collect();
+    if !flagged.is_empty() {
+        writeln!(out, "\nwarnings on the fits:")?;
+        for c in flagged {
+            for w in &c.warnings {
+                writeln!(out, "  {}: {w}", c.name)?;
+            }
+        }
     }
     for f in &figures {
         writeln!(out, "figure: {}", f.display())?;
@@ -512,10 +587,23 @@ fn diagnose_plots(
         .with_size(960, 440);
     figure.validate()?;
     let mut written = vec![save(files, &figure, dir, "effects-explained")?];
-    let effects = vehicle_effects(&l.ev)?;
-    let c = compare(&l.ev, &l.trips, &effects, 1000.0);
-    written.extend(compare_plots(files, l, &effects, &c, dir)?);
+    let c = compare(&l.model, &l.trips, 1000.0);
+    written.extend(compare_plots(files, l, &c, dir)?);
     Ok(written)
+}
+
+/// A number for a table: four significant digits, in scientific notation when it is very
+/// small or large (a cornering drag of 2.2e-5 rad/N must not print as 0.00000).
+pub(super) fn num(x: f64) -> String {
+    let a = x.abs();
+    if x == 0.0 || (1e-2..1e5).contains(&a) {
+        format!("{:.4}", x)
+            .trim_end_matches('0')
+            .trim_end_matches('.')
+            .to_string()
+    } else {
+        format!("{x:.3e}")
+    }
 }
 
 #[derive(Serialize)]
@@ -524,6 +612,7 @@ struct CalibrateOut<'a> {
     #[serde(serialize_with = "ecotwin::io::finite::matrix_null_if_not_finite")]
     correlation: &'a [Vec<f64>],
     warnings: &'a [String],
+    rejected: &'a [String],
     before: ecotwin::measure::compare::Overall,
     after: ecotwin::measure::compare::Overall,
     test_before: Option<ecotwin::measure::compare::Overall>,
@@ -531,39 +620,38 @@ struct CalibrateOut<'a> {
     vehicle_file: &'a Path,
 }
 
-pub fn run_calibrate(a: &CalibrateArgs, out: &mut dyn Write) -> Result<()> {
-    let l = load(&a.common)?;
-    let names: Vec<String> = if a.effects.is_empty() {
-        let d = diagnose(
-            &l.ev,
-            &l.trips,
-            &DiagnoseSettings {
-                window_s: a.common.window_s,
-                ..DiagnoseSettings::default()
-            },
-        );
-        match d.top {
-            Some(t) => vec![t],
-            None => bail!("{}; name effects to fit anyway with --effects", d.verdict),
+/// The calibrated model as a vehicle file (TOML), its description naming the effects added.
+pub(super) fn vehicle_toml(model: &Model, added: &[String]) -> Result<String> {
+    Ok(match &model.to_vehicle()? {
+        Vehicle::SimpleEv(ev) => {
+            let mut ev = ev.clone();
+            ev.description = format!("{} — calibrated with {}", ev.description, added.join(", "));
+            ecotwin::io::finite::check("calibrated vehicle", &ev)?;
+            toml::to_string(&ev)?
         }
-    } else {
-        a.effects.clone()
-    };
-    let effects: Vec<&'static dyn Effect> = names
-        .iter()
-        .map(|n| effects::by_name(n))
-        .collect::<Result<_, _>>()?;
-    for &i in &a.test {
-        if i == 0 || i > l.trips.len() {
+        Vehicle::SemCar(car) => {
+            let mut p = car.params.clone();
+            p.description = format!("{} — calibrated with {}", p.description, added.join(", "));
+            ecotwin::io::finite::check("calibrated vehicle", &p)?;
+            toml::to_string(&p)?
+        }
+        other => bail!("calibrate: cannot write a {} vehicle", other.name()),
+    })
+}
+
+/// The trips split by `--test` (1-based numbers of held-out trips) into training and test.
+pub(super) fn split_trips(trips: &[Trip], held_out: &[usize]) -> Result<(Vec<Trip>, Vec<Trip>)> {
+    for &i in held_out {
+        if i == 0 || i > trips.len() {
             bail!(
                 "--test {i}: expected a trip number from 1 to {}",
-                l.trips.len()
+                trips.len()
             );
         }
     }
     let (mut train, mut test) = (Vec::new(), Vec::new());
-    for (i, t) in l.trips.iter().enumerate() {
-        if a.test.contains(&(i + 1)) {
+    for (i, t) in trips.iter().enumerate() {
+        if held_out.contains(&(i + 1)) {
             test.push(t.clone());
         } else {
             train.push(t.clone());
@@ -572,28 +660,45 @@ pub fn run_calibrate(a: &CalibrateArgs, out: &mut dyn Write) -> Result<()> {
     if train.is_empty() {
         bail!("every trip is held out for testing: keep at least one for training");
     }
-    let cal = calibrate(&l.ev, &effects, &train, &test, a.common.window_s)?;
-    let mut calibrated = l.ev.clone();
-    calibrated.effects = cal.specs.clone();
-    calibrated.description = format!(
-        "{} — calibrated with {}",
-        l.ev.description,
-        names.join(", ")
-    );
-    ecotwin::io::finite::check("calibrated vehicle", &calibrated)?;
-    let text = toml::to_string(&calibrated)?;
+    Ok((train, test))
+}
+
+pub fn run_calibrate(a: &CalibrateArgs, out: &mut dyn Write) -> Result<()> {
+    let l = load(&a.common)?;
+    let (train, test) = split_trips(&l.trips, &a.test)?;
+    // the default choice sees the training trips only: a test trip never influences what is fitted
+    let names: Vec<String> = if a.effects.is_empty() {
+        let settings = DiagnoseSettings {
+            window_s: a.common.window_s,
+            ..DiagnoseSettings::default()
+        };
+        match ecotwin::measure::calibrate::default_choice(&l.model, &train, &settings) {
+            Ok(name) => vec![name],
+            Err(verdict) => bail!(
+                "on the {} training trip(s): {verdict}; name effects to fit anyway with --effects",
+                train.len()
+            ),
+        }
+    } else {
+        a.effects.clone()
+    };
+    let effects: Vec<&'static dyn Effect> = names
+        .iter()
+        .map(|n| effects::by_name(n))
+        .collect::<Result<_, _>>()?;
+    let own = if a.freeze {
+        OwnEffects::Freeze
+    } else {
+        OwnEffects::Refit
+    };
+    let cal = calibrate_with(&l.model, &effects, &train, &test, a.common.window_s, own)?;
+    let text = vehicle_toml(&cal.calibrated, &names)?;
     let mut files = Staged::new();
     files.write(&a.out, text.as_bytes())?;
     let mut figure = None;
     if let Some(dir) = &a.common.plot {
-        let none: Vec<(&dyn Effect, Vec<f64>)> = Vec::new();
-        let set: Vec<(&dyn Effect, Vec<f64>)> = cal
-            .specs
-            .iter()
-            .map(|s| s.resolve("calibration"))
-            .collect::<Result<_, _>>()?;
-        let before = compare(&l.ev, &l.trips, &none, 1e9);
-        let after = compare(&l.ev, &l.trips, &set, 1e9);
+        let before = compare(&l.model, &l.trips, 1e9);
+        let after = compare(&cal.calibrated, &l.trips, 1e9);
         let rows: Vec<(String, f64, f64)> = before
             .trips
             .iter()
@@ -625,6 +730,7 @@ pub fn run_calibrate(a: &CalibrateArgs, out: &mut dyn Write) -> Result<()> {
         fitted: &cal.fitted,
         correlation: &cal.correlation,
         warnings: &cal.warnings,
+        rejected: &cal.rejected,
         before: cal.before,
         after: cal.after,
         test_before: cal.test_before,
@@ -641,14 +747,24 @@ pub fn run_calibrate(a: &CalibrateArgs, out: &mut dyn Write) -> Result<()> {
     writeln!(out, "fitted on {} trip(s):", train.len())?;
     for f in &cal.fitted {
         let sd = if f.uncertainty.is_finite() {
-            format!("± {:.5}", f.uncertainty)
+            format!("± {:<10}", num(f.uncertainty))
         } else {
-            "(uncertainty not determined by the data)".to_string()
+            "± inf (not identifiable from these data)".to_string()
         };
         writeln!(
             out,
-            "  {}.{:<16} {:>12.5} {sd}",
-            f.effect, f.parameter, f.value
+            "  {:<34} {:>11} {sd}  range [{}, {}]",
+            format!("{}.{}", f.effect, f.parameter),
+            num(f.value),
+            num(f.lower),
+            num(f.upper)
+        )?;
+    }
+    if !cal.rejected.is_empty() {
+        writeln!(
+            out,
+            "  not written to the vehicle file (physically implausible): {}",
+            cal.rejected.join(", ")
         )?;
     }
     for w in &cal.warnings {

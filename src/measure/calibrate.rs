@@ -8,9 +8,10 @@ use serde::Serialize;
 use crate::effects::{Channel, Effect, EffectSpec};
 use crate::error::{Error, Result};
 use crate::measure::compare::{compare, Overall};
-use crate::measure::diagnose::identifiability_warnings;
+use crate::measure::evidence::{bins, energy_residuals, voltage_residuals, windows};
+use crate::measure::fit::{fit_params, warnings_for};
+use crate::measure::model::Model;
 use crate::measure::trip::Trip;
-use crate::vehicle::SimpleEv;
 
 /// One fitted parameter.
 #[derive(Debug, Clone, Serialize)]
@@ -21,6 +22,9 @@ pub struct Fitted {
     /// Standard deviation; `null` in JSON when the data do not determine it.
     #[serde(serialize_with = "crate::io::finite::null_if_not_finite")]
     pub uncertainty: f64,
+    /// The physical range the fit kept to (in the parameter's unit).
+    pub lower: f64,
+    pub upper: f64,
 }
 
 /// The calibration.
@@ -37,28 +41,99 @@ pub struct Calibration {
     /// The same on the test trips (when any).
     pub test_before: Option<Overall>,
     pub test_after: Option<Overall>,
-    /// The effects as they go into a vehicle file.
+    /// Effects whose fit is physically implausible: flagged, and kept out of `calibrated`.
+    pub rejected: Vec<String>,
+    /// The effects fitted here, as they go into a vehicle file.
     #[serde(skip)]
     pub specs: Vec<EffectSpec>,
+    /// The model with its own effects and the fitted ones (what goes into the file).
+    #[serde(skip)]
+    pub calibrated: Model,
 }
 
-/// Fits `effects` jointly on `train`, and reports on `test` too.
+/// The effect `calibrate` fits when none is named: the top significant effect of a diagnosis
+/// of the model (with its own effects) on the **training** trips, or the diagnosis' verdict
+/// when nothing is significant. Only training trips may be passed: a test trip must never
+/// influence what is fitted.
+pub fn default_choice(
+    model: &Model,
+    train: &[Trip],
+    settings: &crate::measure::diagnose::DiagnoseSettings,
+) -> std::result::Result<String, String> {
+    let d = crate::measure::diagnose::diagnose(model, train, settings);
+    d.top.ok_or(d.verdict)
+}
+
+/// Whether a calibration refits the effects the vehicle file already carries.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum OwnEffects {
+    /// Refit them jointly with the new effects, starting from their values in the file
+    /// (the default: an effect fitted alone earlier has absorbed part of what the next one
+    /// explains, and a joint fit gives that back).
+    #[default]
+    Refit,
+    /// Keep them at their values in the file.
+    Freeze,
+}
+
+/// Fits `effects` jointly on `train` on top of the model's own effects (refitted with them,
+/// [`OwnEffects::Refit`]), and reports on `test` too.
 pub fn calibrate(
-    ev: &SimpleEv,
+    model: &Model,
     effects: &[&'static dyn Effect],
     train: &[Trip],
     test: &[Trip],
     window_s: f64,
+) -> Result<Calibration> {
+    calibrate_with(model, effects, train, test, window_s, OwnEffects::Refit)
+}
+
+/// [`calibrate`] with the choice of what happens to the model's own effects.
+///
+/// The residual of the joint fit is the energy residual of every window and, when a
+/// voltage-channel effect is fitted, the steps of the terminal-voltage residual; each channel
+/// is divided by its RMS under the starting model so that joules and volts weigh alike.
+pub fn calibrate_with(
+    model: &Model,
+    effects: &[&'static dyn Effect],
+    train: &[Trip],
+    test: &[Trip],
+    window_s: f64,
+    own: OwnEffects,
 ) -> Result<Calibration> {
     if effects.is_empty() {
         return Err(Error::Optimizer(
             "calibrate: no effect to fit (name one with --effects, or run diagnose)".into(),
         ));
     }
-    if let Some(e) = effects.iter().find(|e| e.channel() == Channel::Voltage) {
+    for e in effects {
+        crate::measure::model::check_applies(model, *e)?;
+    }
+    // the effects to fit: the model's own (refitted from their values) then the new ones;
+    // an effect named again is refitted, not stacked twice
+    let (base, mut start) = match own {
+        OwnEffects::Refit => model.release_folded(),
+        OwnEffects::Freeze => (model.clone(), Vec::new()),
+    };
+    for e in effects {
+        if !start.iter().any(|(o, _)| o.name() == e.name()) {
+            start.push((
+                *e,
+                e.params_for(base.nominal())
+                    .iter()
+                    .map(|p| p.initial)
+                    .collect(),
+            ));
+        }
+    }
+    let fitted_effects: Vec<&'static dyn Effect> = start.iter().map(|(e, _)| *e).collect();
+    if let Some(e) = fitted_effects
+        .iter()
+        .find(|e| e.channel() == Channel::Voltage)
+    {
         if train
             .iter()
-            .all(|t| t.voltage_v.is_none() || t.current_a.is_none())
+            .all(|t| t.voltage_v.is_none() || t.current_a.is_none() || t.voltage_from_model)
         {
             return Err(Error::Optimizer(format!(
                 "calibrate: `{}` needs battery voltage and current in the logs",
@@ -66,38 +141,59 @@ pub fn calibrate(
             )));
         }
     }
-    let specs: Vec<_> = effects.iter().map(|e| e.params()).collect();
-    let split = |x: &[f64]| -> Vec<(&dyn Effect, Vec<f64>)> {
+    let specs: Vec<Vec<crate::effects::Param>> = start
+        .iter()
+        .map(|(e, v)| {
+            e.params_for(base.nominal())
+                .into_iter()
+                .zip(v)
+                .map(|(mut p, &x)| {
+                    p.initial = x.clamp(p.lower, p.upper);
+                    p
+                })
+                .collect()
+        })
+        .collect();
+    let split = |x: &[f64]| -> Vec<(&'static dyn Effect, Vec<f64>)> {
         let mut at = 0;
-        effects
+        fitted_effects
             .iter()
             .zip(&specs)
             .map(|(e, s)| {
                 let v = x[at..at + s.len()].to_vec();
                 at += s.len();
-                (*e as &dyn Effect, v)
+                (*e, v)
             })
             .collect()
     };
-    let wins: Vec<_> = train
-        .iter()
-        .map(|t| crate::measure::diagnose::bins(t, window_s))
-        .collect();
+    let effects = &fitted_effects;
+    let wins: Vec<_> = train.iter().map(|t| bins(t, window_s)).collect();
     let has_voltage = effects.iter().any(|e| e.channel() == Channel::Voltage);
+    let starting = base.with(&start)?;
+    let e0 = energy_residuals(&starting, train, &wins);
+    let v0 = if has_voltage {
+        voltage_residuals(&starting, train)
+    } else {
+        Vec::new()
+    };
+    let rms = |r: &[f64]| (crate::measure::evidence::sse(r) / r.len().max(1) as f64).sqrt();
+    let (we, wv) = (1.0 / rms(&e0).max(1e-9), 1.0 / rms(&v0).max(1e-12));
+    let n_res = e0.len() + v0.len();
     let residuals = |x: &[f64]| -> Vec<f64> {
-        let set = split(x);
-        let mut r = crate::measure::diagnose::residuals_for(ev, train, &wins, &set);
+        let Ok(m) = base.with(&split(x)) else {
+            return vec![f64::MAX.sqrt(); n_res];
+        };
+        let mut r: Vec<f64> = energy_residuals(&m, train, &wins)
+            .into_iter()
+            .map(|x| x * we)
+            .collect();
         if has_voltage {
-            for trip in train {
-                if let Some(steps) = trip.voltage_residual_steps(ev, &set) {
-                    r.extend(steps);
-                }
-            }
+            r.extend(voltage_residuals(&m, train).into_iter().map(|x| x * wv));
         }
         r
     };
     let all: Vec<crate::effects::Param> = specs.iter().flatten().copied().collect();
-    let fit = crate::measure::fit::fit_params(residuals, &all);
+    let fit = fit_params(residuals, &all);
     let mut params = fit.params.clone();
     let mut at0 = 0;
     for (e, s) in effects.iter().zip(&specs) {
@@ -105,8 +201,29 @@ pub fn calibrate(
         at0 += s.len();
     }
     let set = split(&params);
+    // a physically impossible fit is flagged and kept out of the calibrated model (and so out
+    // of the written file)
+    let mut rejected = Vec::new();
+    let mut implausible_warnings = Vec::new();
+    let kept: Vec<(&'static dyn Effect, Vec<f64>)> = set
+        .iter()
+        .filter(|(e, v)| {
+            let problems = e.implausible(v, base.nominal());
+            for p in &problems {
+                implausible_warnings.push(format!(
+                    "`{}` is physically implausible ({p}): it is kept out of the calibrated vehicle",
+                    e.name()
+                ));
+            }
+            if !problems.is_empty() {
+                rejected.push(e.name().to_string());
+            }
+            problems.is_empty()
+        })
+        .cloned()
+        .collect();
+    let calibrated = base.with(&kept)?;
     let mut fitted = Vec::new();
-    let mut warnings = Vec::new();
     let mut at = 0;
     for (e, s) in effects.iter().zip(&specs) {
         for p in s {
@@ -115,6 +232,8 @@ pub fn calibrate(
                 parameter: p.name.into(),
                 value: params[at],
                 uncertainty: fit.sd[at],
+                lower: p.lower,
+                upper: p.upper,
             });
             at += 1;
         }
@@ -124,24 +243,9 @@ pub fn calibrate(
         .iter()
         .map(|f| format!("{}.{}", f.effect, f.parameter))
         .collect();
-    for (j, name) in names.iter().enumerate() {
-        if fit.at_bound[j] {
-            warnings.push(format!("`{name}` sits on its bound"));
-        }
-        if !fit.sd[j].is_finite() {
-            warnings.push(format!("`{name}` is not identifiable from these data"));
-        }
-        for (i, other) in names.iter().enumerate().take(j) {
-            let c = fit.correlation[i][j];
-            if c.is_finite() && c.abs() > 0.95 {
-                warnings.push(format!("`{other}` and `{name}` are correlated ({c:.3}): the data fix a combination, not each one"));
-            }
-        }
-    }
-    let n_windows: usize = train
-        .iter()
-        .map(|t| crate::measure::diagnose::windows(t, window_s).len())
-        .sum();
+    let mut warnings = implausible_warnings;
+    warnings.extend(warnings_for(&names, &fit));
+    let n_windows: usize = train.iter().map(|t| windows(t, window_s).len()).sum();
     if n_windows <= fitted.len() {
         warnings.push(format!(
             "{} parameters from {} energy windows: not identifiable (one energy number cannot fix several parameters)",
@@ -149,22 +253,14 @@ pub fn calibrate(
             n_windows
         ));
     }
-    if effects.len() == 1 {
-        for w in identifiability_warnings(effects[0], &fit) {
-            if !warnings.contains(&w) {
-                warnings.push(w);
-            }
-        }
-    }
-    let none: Vec<(&dyn Effect, Vec<f64>)> = Vec::new();
-    let before = compare(ev, train, &none, 1e9).overall;
-    let after = compare(ev, train, &set, 1e9).overall;
+    let before = compare(model, train, 1e9).overall;
+    let after = compare(&calibrated, train, 1e9).overall;
     let (test_before, test_after) = if test.is_empty() {
         (None, None)
     } else {
         (
-            Some(compare(ev, test, &none, 1e9).overall),
-            Some(compare(ev, test, &set, 1e9).overall),
+            Some(compare(model, test, 1e9).overall),
+            Some(compare(&calibrated, test, 1e9).overall),
         )
     };
     Ok(Calibration {
@@ -175,6 +271,170 @@ pub fn calibrate(
         after,
         test_before,
         test_after,
-        specs: set.iter().map(|(e, v)| EffectSpec::new(*e, v)).collect(),
+        rejected,
+        specs: kept.iter().map(|(e, v)| EffectSpec::new(*e, v)).collect(),
+        calibrated,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::effects::{by_name, Interval};
+    use crate::measure::trip::TripMass;
+    use crate::vehicle::{presets, Vehicle};
+
+    fn minibus() -> Model {
+        match presets::vehicle("minibus-ev").unwrap() {
+            Vehicle::SimpleEv(ev) => Model::simple(ev).unwrap(),
+            _ => unreachable!("minibus-ev is a simple EV"),
+        }
+    }
+
+    /// A 30-minute trip at 1 Hz with stops, hills and curves whose measured energy is the
+    /// model's with `truth` (noise-free: a fit must recover it).
+    fn trip(model: &Model, truth: &[(&'static dyn Effect, Vec<f64>)], phase: f64) -> Trip {
+        let with = model.with(truth).unwrap();
+        let n = 1800;
+        let speed = |k: usize| {
+            let t = k as f64;
+            (9.0 + 6.0 * (t / 37.0 + phase).sin() + 3.0 * (t / 11.0).sin()).max(0.0)
+        };
+        let mut intervals = Vec::with_capacity(n);
+        let (mut t_start, mut s_start, mut s) = (Vec::new(), Vec::new(), 0.0);
+        for k in 0..n {
+            let t = k as f64;
+            let mut iv = Interval::from_speeds(
+                1.0,
+                speed(k),
+                speed(k + 1),
+                0.3 * (t / 53.0).sin(),
+                model.mass_kg(),
+            );
+            // curves of radius 30 m and more, in both directions
+            iv.curvature_1pm = 0.033 * (t / 23.0 + 2.0 * phase).sin().powi(3);
+            iv.ambient_c = 5.0 + 10.0 * phase;
+            iv.trip_time_s = t + 0.5;
+            t_start.push(t);
+            s_start.push(s);
+            s += iv.ds_m;
+            intervals.push(iv);
+        }
+        let measured = intervals
+            .iter()
+            .map(|iv| with.interval_energy_j(iv))
+            .collect();
+        Trip {
+            name: format!("synthetic-{phase}"),
+            intervals,
+            t_start_s: t_start,
+            s_start_m: s_start,
+            measured_j: Some(measured),
+            voltage_from_model: false,
+            current_a: None,
+            voltage_v: None,
+            known_loads: Vec::new(),
+            mass: TripMass::Nominal(model.mass_kg()),
+        }
+    }
+
+    #[test]
+    fn cornering_drag_is_recovered_from_its_start_value() {
+        // c = 1/C_α for C_α = 45 000 N/rad: five orders of magnitude below the other
+        // parameters; the fit starts at 1e-6 and must move to it
+        let model = minibus();
+        let cornering = by_name("cornering").unwrap();
+        let truth_c = 1.0 / 45_000.0;
+        let trips: Vec<Trip> = [0.0, 1.0, 2.0]
+            .iter()
+            .map(|&ph| trip(&model, &[(cornering, vec![truth_c])], ph))
+            .collect();
+        let cal = calibrate(&model, &[cornering], &trips, &[], 60.0).unwrap();
+        let got = cal.fitted[0].value;
+        assert!(
+            (got / truth_c - 1.0).abs() < 0.01,
+            "fitted {got:.4e}, truth {truth_c:.4e}: {:?}",
+            cal.warnings
+        );
+        // jointly with an auxiliary load of 1 500 W (parameters of order 1e3 and 1e-5)
+        let aux = by_name("aux").unwrap();
+        let trips: Vec<Trip> = [0.0, 1.0, 2.0]
+            .iter()
+            .map(|&ph| {
+                trip(
+                    &model,
+                    &[(cornering, vec![truth_c]), (aux, vec![1500.0])],
+                    ph,
+                )
+            })
+            .collect();
+        let cal = calibrate(&model, &[aux, cornering], &trips, &[], 60.0).unwrap();
+        let value = |name: &str| cal.fitted.iter().find(|f| f.effect == name).unwrap().value;
+        assert!(
+            (value("cornering") / truth_c - 1.0).abs() < 0.01,
+            "{:?}",
+            cal.fitted
+        );
+        assert!(
+            (value("aux") / 1500.0 - 1.0).abs() < 0.01,
+            "{:?}",
+            cal.fitted
+        );
+    }
+
+    #[test]
+    fn an_impossible_fit_is_flagged_and_kept_out_of_the_vehicle() {
+        // the data draw 3 kW less than the nominal 300 W auxiliary load: a negative load
+        let model = minibus();
+        let aux = by_name("aux").unwrap();
+        let trips: Vec<Trip> = [0.0, 1.0]
+            .iter()
+            .map(|&ph| trip(&model, &[(aux, vec![-3000.0])], ph))
+            .collect();
+        let cal = calibrate(&model, &[aux], &trips, &[], 60.0).unwrap();
+        assert!(
+            (cal.fitted[0].value + 3000.0).abs() < 1.0,
+            "{:?}",
+            cal.fitted
+        );
+        assert_eq!(cal.rejected, vec!["aux".to_string()]);
+        assert!(cal.specs.is_empty());
+        assert!(cal.calibrated.specs().is_empty());
+        assert!(
+            cal.warnings
+                .iter()
+                .any(|w| w.contains("physically implausible") && w.contains("negative")),
+            "{:?}",
+            cal.warnings
+        );
+    }
+
+    #[test]
+    fn road_load_keeps_to_physical_bounds() {
+        // a constant 3 kW load is what the data show; road load can only mimic it with an f0
+        // far above C_rr·m·g: the fit stops at its bound (3 × C_rr·m·g) and says so
+        let model = minibus();
+        let n = *model.nominal();
+        let f0 = n.mass_kg * crate::vehicle::body::GRAVITY_MPS2 * n.crr;
+        let aux = by_name("aux").unwrap();
+        let road = by_name("road_load").unwrap();
+        let trips: Vec<Trip> = [0.0, 1.0]
+            .iter()
+            .map(|&ph| trip(&model, &[(aux, vec![3000.0])], ph))
+            .collect();
+        let cal = calibrate(&model, &[road], &trips, &[], 60.0).unwrap();
+        let v = |p: &str| cal.fitted.iter().find(|f| f.parameter == p).unwrap();
+        assert!(
+            v("f0_n").value <= 3.0 * f0 * (1.0 + 1e-9),
+            "{:?}",
+            cal.fitted
+        );
+        assert!(v("f1_n_s_per_m").value >= 0.0);
+        assert_eq!(v("f0_n").upper, 3.0 * f0);
+        assert!(
+            cal.warnings.iter().any(|w| w.contains("sits on its bound")),
+            "{:?}",
+            cal.warnings
+        );
+    }
 }
