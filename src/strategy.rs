@@ -414,6 +414,37 @@ impl Segment {
         }
     }
 
+    /// A throttle held at `h` until time `t_end` [s] or position `s_end` [m], whichever
+    /// comes first (a closed-loop decision: [`crate::sim::closed_loop`]).
+    pub fn hold(h: f64, t_end: f64, s_end: f64) -> Self {
+        Segment {
+            t_end,
+            s_end,
+            ..Segment::constant(h)
+        }
+    }
+
+    /// The same segment with its positions mapped by `f` (a monotone map between two
+    /// distance axes, e.g. from the track's centreline to the driven line): the distance
+    /// ends of a distance-axis ramp and `s_end`.
+    pub fn map_distance(self, f: impl Fn(f64) -> f64) -> Self {
+        let (x0, x1) = if self.axis == Index::Distance {
+            (f(self.x0), f(self.x1))
+        } else {
+            (self.x0, self.x1)
+        };
+        Segment {
+            x0,
+            x1,
+            s_end: if self.s_end.is_finite() {
+                f(self.s_end)
+            } else {
+                self.s_end
+            },
+            ..self
+        }
+    }
+
     /// Throttle at time `t` / position `s` inside the segment.
     #[inline]
     pub fn throttle(&self, t: f64, s: f64) -> f64 {

@@ -291,6 +291,45 @@ impl Track {
         Self::build(meta, distance_m, elevation_m, None, None, 1.0)
     }
 
+    /// A track from profile samples along its own line: `distance_m` increasing, the
+    /// elevation [m] and curvature [1/m] there, resampled on a 1 m grid and smoothed over
+    /// `meta`'s windows (a window of at most one grid cell leaves the samples as they are).
+    /// Used for the line a driver actually drives ([`crate::driver::imposed`]).
+    pub fn from_samples(
+        meta: TrackMeta,
+        distance_m: &[f64],
+        elevation_m: &[f64],
+        curvature_1pm: &[f64],
+    ) -> Result<Self> {
+        let ctx = format!("track `{}`", meta.name);
+        validate_meta(&meta, Path::new(&ctx))?;
+        let n = distance_m.len();
+        if n < 2 || elevation_m.len() != n || curvature_1pm.len() != n {
+            return Err(Error::InvalidTable {
+                context: ctx,
+                message: format!(
+                    "a profile needs at least 2 samples with one elevation and one curvature each, got {n} distances, {} elevations and {} curvatures",
+                    elevation_m.len(),
+                    curvature_1pm.len()
+                ),
+            });
+        }
+        for i in 0..n {
+            check_range(&ctx, &format!("distance_m[{i}]"), distance_m[i], -1e7, 1e7)?;
+            check_range(&ctx, &format!("elevation_m[{i}]"), elevation_m[i], -500.0, 9000.0)?;
+            check_range(&ctx, &format!("curvature_1pm[{i}]"), curvature_1pm[i], -1.0, 1.0)?;
+            if i > 0 && distance_m[i] <= distance_m[i - 1] {
+                return Err(Error::param(
+                    &ctx,
+                    format!("distance_m[{i}]"),
+                    distance_m[i],
+                    "expected distances that increase",
+                ));
+            }
+        }
+        Self::build(meta, distance_m, elevation_m, Some(curvature_1pm), None, 1.0)
+    }
+
     fn build(
         meta: TrackMeta,
         d: &[f64],

@@ -11,6 +11,8 @@
 
 use crate::error::{Error, Result};
 use crate::strategy::{Segment, Strategy, ThrottlePlan, ThrottleRunner};
+
+use super::closed_loop::{Observation, ThrottleSource};
 use crate::track::{Track, TrackPoint};
 use crate::vehicle::body::{RoadLoad, GRAVITY_MPS2};
 use crate::vehicle::sem_car::DriveState;
@@ -395,6 +397,32 @@ pub fn simulate_plan(
     strategy_name: &str,
     opts: &SimOptions,
 ) -> (Summary, Trace) {
+    run(car, track, &mut ThrottleRunner::new(plan), strategy_name, opts)
+}
+
+/// The state as a throttle source sees it.
+#[inline]
+fn observe(st: &State) -> Observation {
+    Observation {
+        time_s: st.t,
+        distance_m: st.s,
+        speed_mps: st.v,
+        engaged: st.engaged,
+        rotor_rad_s: st.rotor_rad_s,
+        soc: st.soc,
+        v_rc: st.v_rc,
+    }
+}
+
+/// The forward run with the throttle from `runner` (an open-loop plan, or a closed-loop
+/// source: [`super::closed_loop`]).
+pub(super) fn run<S: ThrottleSource + ?Sized>(
+    car: &SemCar,
+    track: &Track,
+    runner: &mut S,
+    strategy_name: &str,
+    opts: &SimOptions,
+) -> (Summary, Trace) {
     let sim = Sim {
         car,
         track,
@@ -423,7 +451,6 @@ pub fn simulate_plan(
     };
     let ke0 = car.kinetic_energy_j(v0, st.rotor_rad_s);
     let h0 = track.elevation_m(0.0);
-    let mut runner = ThrottleRunner::new(plan);
     let mut trace = Trace::default();
     let mut min_cell_v = f64::INFINITY;
     let mut voltage_limited = 0usize;
@@ -436,7 +463,7 @@ pub fn simulate_plan(
         trace.rows.push(row(
             &sim,
             &st,
-            &sim.eval_engaged(&runner.segment(0.0, 0.0, TOL_M), 0.0, 0.0, v0, st.soc, 0.0),
+            &sim.eval_engaged(&runner.segment(&observe(&st), TOL_M), 0.0, 0.0, v0, st.soc, 0.0),
             0.0,
         ));
     }
@@ -499,14 +526,14 @@ pub fn simulate_plan(
                 st.last_ib = 0.0;
                 next_stop += 1;
                 if opts.record_trace {
-                    let seg = runner.segment(st.t, st.s, TOL_M);
+                    let seg = runner.segment(&observe(&st), TOL_M);
                     let k = sim.eval_engaged(&seg, st.t, st.s, 0.0, st.soc, st.v_rc);
                     trace.rows.push(row(&sim, &st, &k, 0.0));
                 }
                 continue;
             }
         }
-        let seg = runner.segment(st.t, st.s, TOL_M);
+        let seg = runner.segment(&observe(&st), TOL_M);
         let mut dt = opts.step_s.min(seg.t_end - st.t).min(t_max - st.t);
         if let Some(tl) = time_limit {
             if st.t < tl - 1e-9 {
@@ -529,7 +556,7 @@ pub fn simulate_plan(
                 false
             };
             if !moving
-                && !runner.can_move_from_rest(st.t, st.s)
+                && !runner.can_move_from_rest(&observe(&st))
                 && (st.rotor_rad_s <= 0.0 || st.engaged)
             {
                 end_reason = EndReason::Stalled;
@@ -609,8 +636,11 @@ pub fn simulate_plan(
         rating.record(new.t, a.charge_as, a.charge_sq_a2s, a.max_ib);
         st = new;
         steps += 1;
+        if let Some(cap) = runner.speed_cap_mps(&observe(&st)) {
+            brake_to(car, &mut st, cap);
+        }
         if opts.record_trace {
-            let seg_now = runner.segment(st.t, st.s, TOL_M);
+            let seg_now = runner.segment(&observe(&st), TOL_M);
             let k = if st.engaged {
                 sim.eval_engaged(&seg_now, st.t, st.s, st.v, st.soc, st.v_rc)
             } else {
@@ -714,6 +744,22 @@ pub fn simulate_plan(
         steps,
     };
     (summary, trace)
+}
+
+/// Brakes the wheels to `cap_mps` at once when the car is faster (closed loop only,
+/// [`super::closed_loop`]): the kinetic energy of the car and wheels above the cap is booked
+/// as brake loss; an engaged rotor keeps its speed and overruns on the freewheel.
+fn brake_to(car: &SemCar, st: &mut State, cap_mps: f64) {
+    let cap = cap_mps.max(0.0);
+    if st.v <= cap {
+        return;
+    }
+    let ke = car.kinetic_energy_j(st.v, st.rotor_rad_s);
+    st.v = cap;
+    st.engaged = false;
+    st.last_ib = 0.0;
+    st.ledger
+        .add(Flow::Brake, ke - car.kinetic_energy_j(st.v, st.rotor_rad_s));
 }
 
 fn row(sim: &Sim, st: &State, k: &Stage, a: f64) -> TraceRow {

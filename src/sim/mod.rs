@@ -7,6 +7,7 @@
 //! trigger, the time limit and the finish line — fall on step boundaries (docs/model.md §10).
 
 pub mod backward;
+pub mod closed_loop;
 pub mod forward;
 pub mod ledger;
 pub mod rating;
@@ -19,6 +20,7 @@ use serde::Serialize;
 use crate::error::{check_range, Error, Result};
 
 pub use backward::{simulate_backward, SpeedTrace};
+pub use closed_loop::{simulate_closed_loop, Observation, ThrottleSource};
 pub use forward::simulate;
 pub use ledger::{Flow, Ledger};
 pub use trace::{Trace, TraceRow};
