@@ -8,9 +8,11 @@
 
 pub mod backward;
 pub mod closed_loop;
+pub mod driven;
 pub mod forward;
 pub mod ledger;
 pub mod rating;
+pub mod policy_problem;
 pub mod trace;
 
 use std::collections::BTreeMap;
@@ -21,6 +23,7 @@ use crate::error::{check_range, Error, Result};
 
 pub use backward::{simulate_backward, SpeedTrace};
 pub use closed_loop::{simulate_closed_loop, Observation, ThrottleSource};
+pub use driven::{simulate_driven, DrivenOptions, DrivenRun};
 pub use forward::simulate;
 pub use ledger::{Flow, Ledger};
 pub use trace::{Trace, TraceRow};
