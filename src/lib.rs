@@ -43,6 +43,7 @@ pub mod optimize;
 pub mod plot;
 pub mod presets;
 pub mod report;
+pub mod robust;
 pub mod sim;
 pub mod strategy;
 pub mod table;

@@ -67,6 +67,13 @@ pub const STRATEGIES: &[(&str, &str)] = &[
     ),
 ];
 
+/// Embedded traffic scenarios (`scenarios/`, `ecotwin robustness --traffic`): (name, TOML).
+pub const TRAFFIC: &[(&str, &str)] = &[
+    ("none", include_str!("../scenarios/none.toml")),
+    ("light", include_str!("../scenarios/light.toml")),
+    ("heavy", include_str!("../scenarios/heavy.toml")),
+];
+
 /// Embedded telemetry mappings (`mappings/`): (name, TOML text).
 pub const MAPPINGS: &[(&str, &str)] = &[
     ("bmw-i3", include_str!("../mappings/bmw-i3.toml")),
@@ -123,6 +130,11 @@ pub fn strategy_toml(name: &str) -> Result<&'static str> {
 /// A built-in strategy by name.
 pub fn strategy(name: &str) -> Result<Strategy> {
     Strategy::from_toml_str(Path::new(&format!("preset:{name}")), strategy_toml(name)?)
+}
+
+/// The TOML text of a built-in traffic scenario.
+pub fn traffic_toml(name: &str) -> Result<&'static str> {
+    Ok(find("traffic scenario", TRAFFIC, name, |s| s.0)?.1)
 }
 
 /// The TOML text of a shipped telemetry mapping.

@@ -316,8 +316,20 @@ impl Track {
         }
         for i in 0..n {
             check_range(&ctx, &format!("distance_m[{i}]"), distance_m[i], -1e7, 1e7)?;
-            check_range(&ctx, &format!("elevation_m[{i}]"), elevation_m[i], -500.0, 9000.0)?;
-            check_range(&ctx, &format!("curvature_1pm[{i}]"), curvature_1pm[i], -1.0, 1.0)?;
+            check_range(
+                &ctx,
+                &format!("elevation_m[{i}]"),
+                elevation_m[i],
+                -500.0,
+                9000.0,
+            )?;
+            check_range(
+                &ctx,
+                &format!("curvature_1pm[{i}]"),
+                curvature_1pm[i],
+                -1.0,
+                1.0,
+            )?;
             if i > 0 && distance_m[i] <= distance_m[i - 1] {
                 return Err(Error::param(
                     &ctx,
@@ -327,7 +339,14 @@ impl Track {
                 ));
             }
         }
-        Self::build(meta, distance_m, elevation_m, Some(curvature_1pm), None, 1.0)
+        Self::build(
+            meta,
+            distance_m,
+            elevation_m,
+            Some(curvature_1pm),
+            None,
+            1.0,
+        )
     }
 
     fn build(

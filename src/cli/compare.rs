@@ -136,7 +136,10 @@ pub fn run(args: &OptimizeArgs, p: &Prepared, out: &mut dyn Write) -> Result<()>
     let mut runs = Vec::new();
     for (method, s, wall) in &plans {
         let (sum, trace) = p.resim(s);
-        lines.push(lap_line(&format!("{method} ({:.0} J)", sum.energy_j), &trace));
+        lines.push(lap_line(
+            &format!("{method} ({:.0} J)", sum.energy_j),
+            &trace,
+        ));
         rows.push(plan_row(method, &sum, &trace, *wall));
         runs.push((*method, s.clone()));
     }
@@ -175,7 +178,11 @@ pub fn run(args: &OptimizeArgs, p: &Prepared, out: &mut dyn Write) -> Result<()>
         )?;
     }
     writeln!(out, "  table:  {}", args.out.join("compare.csv").display())?;
-    writeln!(out, "  plot:   {}", args.out.join("lap-comparison.png").display())?;
+    writeln!(
+        out,
+        "  plot:   {}",
+        args.out.join("lap-comparison.png").display()
+    )?;
     Ok(())
 }
 
@@ -207,10 +214,16 @@ fn write(
         ));
     }
     super::write_file(&staged.join("compare.csv"), &csv)?;
-    super::write_file(&staged.join("summary.json"), &super::json("comparison", json)?)?;
+    super::write_file(
+        &staged.join("summary.json"),
+        &super::json("comparison", json)?,
+    )?;
     std::fs::create_dir_all(staged.join("strategies"))?;
     for (method, s) in runs {
-        super::write_file(&staged.join(format!("strategies/{method}.toml")), &s.to_toml()?)?;
+        super::write_file(
+            &staged.join(format!("strategies/{method}.toml")),
+            &s.to_toml()?,
+        )?;
     }
     let figure = ecotwin::plot::lap_comparison(
         lines,

@@ -1,8 +1,8 @@
 //! Command-line interface: parses flags, calls the library, prints. No physics here.
 
+pub mod compare;
 pub mod cuesheet;
 pub mod measure;
-pub mod compare;
 pub mod optimize;
 pub mod optimum;
 pub mod pareto;

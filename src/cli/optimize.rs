@@ -366,7 +366,10 @@ fn run_ga(args: &OptimizeArgs, out: &mut dyn Write) -> Result<crate::Outcome> {
     let problem = LapProblem::new((*car).clone(), track.clone(), encoding.clone(), &lap)?;
     let mut from = args.seed_from.clone();
     if args.method == Method::Hybrid && from.is_empty() {
-        from = vec![super::optimum::SeedFrom::Dp, super::optimum::SeedFrom::Planner];
+        from = vec![
+            super::optimum::SeedFrom::Dp,
+            super::optimum::SeedFrom::Planner,
+        ];
     }
     let (seeded, seed_reports) = if from.is_empty() || args.run.resume {
         (Vec::new(), Vec::new())

@@ -88,7 +88,10 @@ pub fn prepare(args: &OptimizeArgs) -> Result<Prepared> {
             bail!("--laps {n}: expected 1 to 100 laps");
         }
         if n > 1 && !track.meta.closed_loop {
-            bail!("--laps {n}: track `{}` is not a closed loop", track.meta.name);
+            bail!(
+                "--laps {n}: track `{}` is not a closed loop",
+                track.meta.name
+            );
         }
         track.meta.laps = n;
     }
@@ -373,7 +376,10 @@ fn write_plan(
     )?;
     figure.write_svg(&staged.join("lap-comparison.svg"))?;
     figure.to_png(&staged.join("lap-comparison.png"))?;
-    super::write_file(&staged.join("summary.json"), &super::json("summary", summary)?)?;
+    super::write_file(
+        &staged.join("summary.json"),
+        &super::json("summary", summary)?,
+    )?;
     super::report::record_run(
         staged.path(),
         "optimize",
@@ -419,9 +425,21 @@ fn dp(args: &OptimizeArgs, p: &Prepared, out: &mut dyn Write) -> Result<()> {
         "table_bytes": r.table_bytes,
         "tabulate_s": r.tabulate_s,
     });
-    let s = summary("dp", p, &sum, &trace, &ref_sum, clock.elapsed().as_secs_f64(), details, &args.out);
+    let s = summary(
+        "dp",
+        p,
+        &sum,
+        &trace,
+        &ref_sum,
+        clock.elapsed().as_secs_f64(),
+        details,
+        &args.out,
+    );
     let lines = [
-        lap_line(&format!("reference ({:.0} J)", ref_sum.energy_j), &ref_trace),
+        lap_line(
+            &format!("reference ({:.0} J)", ref_sum.energy_j),
+            &ref_trace,
+        ),
         lap_line(&format!("DP optimum ({:.0} J)", sum.energy_j), &trace),
     ];
     write_plan(args, p, &r.strategy, &trace, &lines, &s)?;
@@ -461,7 +479,16 @@ fn planner(args: &OptimizeArgs, p: &Prepared, out: &mut dyn Write) -> Result<()>
         "speed_scale": pulse.speed_scale,
         "candidates": pulse.evaluations,
     });
-    let s = summary("planner", p, &sum, &trace, &ref_sum, clock.elapsed().as_secs_f64(), details, &args.out);
+    let s = summary(
+        "planner",
+        p,
+        &sum,
+        &trace,
+        &ref_sum,
+        clock.elapsed().as_secs_f64(),
+        details,
+        &args.out,
+    );
     let planned = (
         format!("planned speed (bound {:.0} J)", plan.bound_j),
         plan.distance_m.clone(),
@@ -469,7 +496,10 @@ fn planner(args: &OptimizeArgs, p: &Prepared, out: &mut dyn Write) -> Result<()>
         vec![0.0; plan.distance_m.len()],
     );
     let lines = [
-        lap_line(&format!("reference ({:.0} J)", ref_sum.energy_j), &ref_trace),
+        lap_line(
+            &format!("reference ({:.0} J)", ref_sum.energy_j),
+            &ref_trace,
+        ),
         planned,
         lap_line(&format!("pulse-and-glide ({:.0} J)", sum.energy_j), &trace),
     ];
@@ -550,7 +580,11 @@ pub fn print_plan(s: &PlanSummary, out: &mut dyn Write) -> Result<()> {
         .time_limit_s
         .map(|t| format!("   (limit {t:.1})"))
         .unwrap_or_default();
-    writeln!(out, "  run time [s]                    {:>11.1}{limit}", s.time_s)?;
+    writeln!(
+        out,
+        "  run time [s]                    {:>11.1}{limit}",
+        s.time_s
+    )?;
     writeln!(out, "  pulses                          {:>11}", s.pulses)?;
     if s.lap_energy_j.len() > 1 {
         let laps: Vec<String> = s.lap_energy_j.iter().map(|e| format!("{e:.0}")).collect();
@@ -569,8 +603,16 @@ pub fn print_plan(s: &PlanSummary, out: &mut dyn Write) -> Result<()> {
 }
 
 fn print_files(dir: &Path, out: &mut dyn Write) -> Result<()> {
-    writeln!(out, "  strategy: {}", dir.join("best-strategy.toml").display())?;
+    writeln!(
+        out,
+        "  strategy: {}",
+        dir.join("best-strategy.toml").display()
+    )?;
     writeln!(out, "  trace:    {}", dir.join("best-trace.csv").display())?;
-    writeln!(out, "  plot:     {}", dir.join("lap-comparison.png").display())?;
+    writeln!(
+        out,
+        "  plot:     {}",
+        dir.join("lap-comparison.png").display()
+    )?;
     Ok(())
 }

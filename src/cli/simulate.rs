@@ -183,7 +183,12 @@ fn run_driven(
     out: &mut dyn Write,
 ) -> Result<()> {
     if let Some(dt) = args.step_s {
-        check_range("--step-s", dt, ecotwin::sim::MIN_STEP_S, ecotwin::sim::MAX_STEP_S)?;
+        check_range(
+            "--step-s",
+            dt,
+            ecotwin::sim::MIN_STEP_S,
+            ecotwin::sim::MAX_STEP_S,
+        )?;
     }
     if args.strategy.is_some() {
         anyhow::bail!("--strategy and --policy exclude each other: a policy drives a cycle or route, a strategy a track");

@@ -1,4 +1,11 @@
-//! Drivers: what decides the acceleration of a vehicle in a driven (forward) simulation.
+//! Drivers: what decides the acceleration of a vehicle in a driven (forward) simulation, and
+//! the human and closed-loop drivers of the SEM car's throttle.
+//!
+//! The SEM car's drivers are throttle sources of the forward twin
+//! ([`crate::sim::closed_loop::ThrottleSource`]): the imposed plan on a driven line
+//! ([`imposed`]), the cue follower ([`cue`]), the driver's own strategy ([`own`]) and the
+//! closed-loop DP policy ([`dp_policy`]), with the human parameters in [`human`]
+//! (docs/model.md §16). The rest of this module is the bus's acceleration drivers:
 //!
 //! A [`Driver`] sees an [`Observation`] of the vehicle at the start of each step and answers
 //! with a [`Command`]: the acceleration it wants, whether traction is allowed (coasting), and
@@ -12,7 +19,12 @@
 //! before stops. The driver follows a [`Reference`]: a drive cycle or a route of speed limits
 //! and stops, turned into a timetable.
 
+pub mod cue;
 pub mod cycle_follower;
+pub mod dp_policy;
+pub mod human;
+pub mod imposed;
+pub mod own;
 pub mod policy;
 pub mod reference;
 pub mod tracking;

@@ -105,7 +105,9 @@ pub fn project(
     let found = stretches(car, track, plan, opts);
     let feasible = |p: &Projection| {
         let s = encoding.strategy(&p.genome, "projection");
-        simulate_plan(car, track, &s.plan(), &s.name, opts).0.feasible
+        simulate_plan(car, track, &s.plan(), &s.name, opts)
+            .0
+            .feasible
     };
     let first = project_scaled(&found, encoding, 1.0)?;
     if feasible(&first) {

@@ -84,3 +84,20 @@ pub fn simulate_closed_loop<S: ThrottleSource + ?Sized>(
 ) -> (Summary, Trace) {
     super::forward::run(car, track, source, strategy_name, opts)
 }
+
+impl<T: ThrottleSource + ?Sized> ThrottleSource for Box<T> {
+    #[inline]
+    fn segment(&mut self, obs: &Observation, tol_m: f64) -> Segment {
+        (**self).segment(obs, tol_m)
+    }
+
+    #[inline]
+    fn can_move_from_rest(&self, obs: &Observation) -> bool {
+        (**self).can_move_from_rest(obs)
+    }
+
+    #[inline]
+    fn speed_cap_mps(&mut self, obs: &Observation) -> Option<f64> {
+        (**self).speed_cap_mps(obs)
+    }
+}

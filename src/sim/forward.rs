@@ -401,7 +401,13 @@ pub fn simulate_plan(
     strategy_name: &str,
     opts: &SimOptions,
 ) -> (Summary, Trace) {
-    run(car, track, &mut ThrottleRunner::new(plan), strategy_name, opts)
+    run(
+        car,
+        track,
+        &mut ThrottleRunner::new(plan),
+        strategy_name,
+        opts,
+    )
 }
 
 /// The state as a throttle source sees it.
@@ -467,7 +473,14 @@ pub(super) fn run<S: ThrottleSource + ?Sized>(
         trace.rows.push(row(
             &sim,
             &st,
-            &sim.eval_engaged(&runner.segment(&observe(&st), TOL_M), 0.0, 0.0, v0, st.soc, 0.0),
+            &sim.eval_engaged(
+                &runner.segment(&observe(&st), TOL_M),
+                0.0,
+                0.0,
+                v0,
+                st.soc,
+                0.0,
+            ),
             0.0,
         ));
     }

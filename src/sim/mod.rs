@@ -11,8 +11,8 @@ pub mod closed_loop;
 pub mod driven;
 pub mod forward;
 pub mod ledger;
-pub mod rating;
 pub mod policy_problem;
+pub mod rating;
 pub mod trace;
 
 use std::collections::BTreeMap;

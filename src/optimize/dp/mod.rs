@@ -65,6 +65,10 @@ pub struct DpSettings {
     pub time_corrections: usize,
     /// A stop once per lap (default none).
     pub lap_stop: Option<crate::sim::LapStop>,
+    /// Multipliers m of the optimal λ* whose value functions are also returned
+    /// ([`DpResult::family`], default none): the time-aware closed-loop policy
+    /// ([`crate::driver::dp_policy`]) picks among the policies for m·λ*.
+    pub family_multipliers: Vec<f64>,
 }
 
 impl Default for DpSettings {
@@ -80,6 +84,7 @@ impl Default for DpSettings {
             resim_step_s: DEFAULT_STEP_S,
             time_corrections: 3,
             lap_stop: None,
+            family_multipliers: Vec::new(),
         }
     }
 }
@@ -114,6 +119,17 @@ impl DpSettings {
             ));
         }
         check_range(c, "resim_step_s", self.resim_step_s, 1e-3, 1.0)?;
+        if self.family_multipliers.len() > 32 {
+            return Err(Error::param(
+                c,
+                "family_multipliers",
+                self.family_multipliers.len() as f64,
+                "expected at most 32 multipliers",
+            ));
+        }
+        for (i, &m) in self.family_multipliers.iter().enumerate() {
+            check_range(c, &format!("family_multipliers[{i}]"), m, 0.01, 100.0)?;
+        }
         Ok(())
     }
 
@@ -160,6 +176,9 @@ pub struct DpResult {
     pub path: Path,
     /// The optimal feedback policy the path was read from (closed-loop driving).
     pub policy: Policy,
+    /// The policies for m·λ*, one per [`DpSettings::family_multipliers`], on the same tables
+    /// (λ ascending).
+    pub family: Vec<Policy>,
     /// The grid solved on.
     pub grid: Grid,
     /// The optimal throttle as a distance-indexed strategy.
@@ -330,9 +349,20 @@ pub fn optimize_run(
         lambda_j_per_s: path.lambda_j_per_s,
         stops: tab.stops.clone(),
     };
+    let mut multipliers = settings.family_multipliers.clone();
+    multipliers.sort_by(f64::total_cmp);
+    let family = multipliers
+        .iter()
+        .map(|&m| Policy {
+            value: solve::backward(&tab, m * path.lambda_j_per_s),
+            lambda_j_per_s: m * path.lambda_j_per_s,
+            ..policy.clone()
+        })
+        .collect();
     Ok(DpResult {
         path,
         policy,
+        family,
         grid,
         strategy,
         resim,

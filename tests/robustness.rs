@@ -1,0 +1,200 @@
+//! Monte Carlo robustness (issue 10): the noise-free limit, determinism per seed at 1 and 2
+//! threads, P(late) counting, the yellow-flag rule, and the closed-loop DP policy.
+
+use std::path::Path;
+
+use ecotwin::driver::human::HumanParams;
+use ecotwin::driver::own::OwnParams;
+use ecotwin::presets;
+use ecotwin::robust::traffic::{InTraffic, Traffic, YellowFlag};
+use ecotwin::robust::{monte_carlo, run_one, Controller, DriverKind, McSettings, Scenario};
+use ecotwin::sim::forward::simulate_plan;
+use ecotwin::sim::{simulate_closed_loop, SimOptions};
+use ecotwin::strategy::ThrottleRunner;
+
+fn settings(driver: DriverKind, human: HumanParams, runs: usize) -> McSettings {
+    McSettings {
+        runs,
+        seed: 42,
+        driver,
+        human,
+        own: OwnParams::default(),
+        opts: SimOptions::default(),
+    }
+}
+
+#[test]
+fn zero_disturbance_reproduces_the_nominal_lap_exactly() {
+    let car = presets::sem_car();
+    let track = presets::track("sem-london-2017").unwrap();
+    let plan = presets::strategy("reference").unwrap().plan();
+    let opts = SimOptions::default();
+    let (open, _) = simulate_plan(&car, &track, &plan, "reference", &opts);
+    let s = settings(DriverKind::Imposed, HumanParams::exact(), 3);
+    let none = Scenario::preset("none").unwrap();
+    let (runs, rep) = monte_carlo(&car, &track, &Controller::Plan(&plan), &none, &s).unwrap();
+    assert_eq!(rep.nominal_energy_j, open.energy_j);
+    for r in &runs {
+        assert_eq!(r.energy_j, open.energy_j);
+        assert_eq!(r.time_s, open.time_s);
+    }
+    // a cue follower without error still samples the cue every step: close, not equal
+    let s = settings(DriverKind::Cue, HumanParams::exact(), 1);
+    let (runs, _) = monte_carlo(&car, &track, &Controller::Plan(&plan), &none, &s).unwrap();
+    assert!(
+        (runs[0].energy_j / open.energy_j - 1.0).abs() < 0.02,
+        "{:?}",
+        runs[0]
+    );
+}
+
+#[test]
+fn the_same_seed_gives_the_same_distribution_at_1_and_2_threads() {
+    let car = presets::sem_car();
+    let track = presets::track("brooklands-like").unwrap();
+    let plan = presets::strategy("reference-brooklands").unwrap().plan();
+    let heavy = Scenario::preset("heavy").unwrap();
+    let s = settings(DriverKind::Cue, HumanParams::default(), 8);
+    let go = |threads: usize| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap()
+            .install(|| monte_carlo(&car, &track, &Controller::Plan(&plan), &heavy, &s).unwrap())
+    };
+    let (a, ra) = go(1);
+    let (b, rb) = go(2);
+    assert_eq!(a, b);
+    assert_eq!(ra, rb);
+    // and the runs differ from each other: the noise is there
+    assert!(a.iter().any(|r| r.energy_j != a[0].energy_j));
+    // another seed gives other runs
+    let s2 = McSettings {
+        seed: 43,
+        ..s.clone()
+    };
+    let (c, _) = monte_carlo(&car, &track, &Controller::Plan(&plan), &heavy, &s2).unwrap();
+    assert_ne!(a, c);
+}
+
+#[test]
+fn p_late_counts_the_runs_past_the_limit() {
+    let car = presets::sem_car();
+    let mut track = presets::track("sem-london-2017").unwrap();
+    let plan = presets::strategy("reference").unwrap().plan();
+    // no traffic: the time limit changes nothing of the runs
+    let none = Scenario::preset("none").unwrap();
+    let s = settings(DriverKind::Cue, HumanParams::default(), 12);
+    let (runs, _) = monte_carlo(&car, &track, &Controller::Plan(&plan), &none, &s).unwrap();
+    let mut t: Vec<f64> = runs.iter().map(|r| r.time_s).collect();
+    t.sort_by(f64::total_cmp);
+    assert!(t[5] < t[6], "{t:?}");
+    // put the limit inside the spread of the run times: six runs are late
+    let limit = 0.5 * (t[5] + t[6]);
+    track.meta.time_limit_s = Some(limit);
+    let (runs, rep) = monte_carlo(&car, &track, &Controller::Plan(&plan), &none, &s).unwrap();
+    let late = runs.iter().filter(|r| r.late).count();
+    assert_eq!(late, 6, "{t:?}");
+    assert_eq!(rep.p_late, 0.5);
+    for r in &runs {
+        assert_eq!(r.late, r.time_s > limit || !r.finished);
+        assert!((r.margin_s - (limit - r.time_s)).abs() < 1e-9);
+    }
+    let min = runs
+        .iter()
+        .map(|r| r.margin_s)
+        .fold(f64::INFINITY, f64::min);
+    assert_eq!(rep.lap_margin_s.min, min);
+}
+
+#[test]
+fn a_blocking_stopped_car_in_a_yellow_zone_is_never_passed() {
+    let car = presets::sem_car();
+    let track = presets::track("sem-london-2017").unwrap();
+    let plan = presets::strategy("reference").unwrap().plan();
+    let flag = YellowFlag {
+        position_m: 600.0,
+        before_m: 50.0,
+        after_m: 20.0,
+        speed_mps: 15.0 / 3.6,
+        block_s: 20.0,
+    };
+    let traffic = Traffic {
+        flags: vec![flag],
+        ..Traffic::none()
+    };
+    let opts = SimOptions {
+        record_trace: true,
+        ..SimOptions::default()
+    };
+    let v_need = track.run_distance_m() / track.time_limit_s().unwrap();
+    let mut src = InTraffic::new(ThrottleRunner::new(&plan), &track, &traffic, v_need);
+    let (sum, trace) = simulate_closed_loop(&car, &track, &mut src, "flag", &opts);
+    assert!(
+        sum.end_reason == ecotwin::sim::EndReason::Finished,
+        "{:?}",
+        sum.end_reason
+    );
+    let entry = trace
+        .rows
+        .iter()
+        .find(|r| r.distance_m >= flag.position_m - flag.before_m)
+        .unwrap()
+        .time_s;
+    for r in &trace.rows {
+        // the wrapper sees the step starts; a trace row is a step end
+        if r.time_s < entry + flag.block_s - 0.2 {
+            assert!(
+                r.distance_m <= flag.position_m - 5.0 + 0.5,
+                "passed at {} s, {} m (zone entered at {entry} s)",
+                r.time_s,
+                r.distance_m
+            );
+        }
+        if flag.position_m - flag.before_m + 1.0 < r.distance_m
+            && r.distance_m < flag.position_m + flag.after_m
+        {
+            assert!(
+                r.speed_mps <= flag.speed_mps + 1e-9,
+                "too fast in the zone: {r:?}"
+            );
+        }
+    }
+    assert!(src.log.blocked_s > 5.0, "{:?}", src.log);
+    // the forward twin's ledger closes to its integration error (tests/sim_physics.rs: 1e-3)
+    assert!(
+        sum.balance_error_rel() < 1e-4,
+        "{}",
+        sum.balance_error_rel()
+    );
+}
+
+#[test]
+fn a_bad_scenario_file_names_its_key() {
+    let text = presets::traffic_toml("heavy")
+        .unwrap()
+        .replace("per_lap = 3.0", "per_lap = 300.0");
+    let e = Scenario::from_toml_str(Path::new("busy.toml"), &text)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("busy.toml") && e.contains("slow_cars.per_lap"),
+        "{e}"
+    );
+}
+
+#[test]
+fn the_own_strategy_finishes_with_traffic() {
+    let car = presets::sem_car();
+    let track = presets::track("sem-london-2017").unwrap();
+    let plan = presets::strategy("reference").unwrap().plan();
+    let heavy = Scenario::preset("heavy").unwrap();
+    let s = settings(DriverKind::Own, HumanParams::default(), 1);
+    let (r, sum, _) = run_one(&car, &track, &Controller::Plan(&plan), &heavy, &s, 0).unwrap();
+    assert!(r.finished, "{:?} {:?}", sum.end_reason, sum.violations);
+    assert!(
+        sum.balance_error_rel() < 1e-4,
+        "{}",
+        sum.balance_error_rel()
+    );
+}
