@@ -30,6 +30,8 @@ enum Command {
     Diagnose(cli::measure::MeasureArgs),
     /// Fit effects to logged trips and write the calibrated vehicle.
     Calibrate(cli::measure::CalibrateArgs),
+    /// Monte Carlo of a plan or the closed-loop DP policy under a human driver and traffic.
+    Robustness(cli::robustness::RobustnessArgs),
     /// Simulate one run: a strategy on a track (forward) or a speed trace (backward).
     Simulate(cli::simulate::SimulateArgs),
     /// Write measured-style logs from the twin with a hidden effect and sensor trouble.
@@ -82,6 +84,7 @@ fn run(cli: Cli, out: &mut dyn Write) -> anyhow::Result<Outcome> {
         Command::Optimize(args) => cli::optimize::run(&args, out),
         Command::Pareto(args) => cli::pareto::run(&args, out),
         Command::Simulate(args) => done(cli::simulate::run(&args, out)),
+        Command::Robustness(args) => done(cli::robustness::run(&args, out)),
         Command::Compare(args) => done(cli::measure::run_compare(&args, out)),
         Command::Diagnose(args) => done(cli::measure::run_diagnose(&args, out)),
         Command::Calibrate(args) => done(cli::measure::run_calibrate(&args, out)),

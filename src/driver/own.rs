@@ -14,7 +14,7 @@
 //! Below the band the driver starts a pulse, above it the pulse ends (a glide). A pulse has a
 //! human shape: the throttle ramps up over r seconds to a level h·(1 + ε) (ε: the throttle
 //! error of [`super::human`], drawn per pulse), and back down over r at the end; when late
-//! (v_need > L/T) the level is full throttle. The heuristic's parameters ([`OwnParams`]) are
+//! (v_need > (1 + m)·L/T: behind the driver's own target) the level is full throttle. The heuristic's parameters ([`OwnParams`]) are
 //! assumptions that describe a plausible practised driver, documented with their reasons in
 //! docs/model.md §16.4, not fitted to any energy result.
 
@@ -128,8 +128,10 @@ impl OwnStrategy {
         } else {
             f64::INFINITY
         };
-        let late = v_need > v_avg;
         let target = v_avg.max(v_need).min(1e3) * (1.0 + self.p.margin);
+        // late: behind the driver's own target, not merely behind a constant average (every
+        // standing start is behind that)
+        let late = v_need > v_avg * (1.0 + self.p.margin);
         let (lo, hi) = (
             target * (1.0 - self.p.band_rel),
             target * (1.0 + self.p.band_rel),

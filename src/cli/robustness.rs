@@ -1,0 +1,228 @@
+//! `ecotwin robustness`: Monte Carlo of a plan or the closed-loop DP policy under a human
+//! driver and traffic (issue 10, docs/robustness.md). The library does the work
+//! ([`ecotwin::robust`]); this parses, loads and prints.
+
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+use anyhow::{bail, Result};
+use clap::{Args, ValueEnum};
+use ecotwin::driver::human::HumanParams;
+use ecotwin::driver::own::OwnParams;
+use ecotwin::optimize::dp::{optimize_run, DpResult, DpSettings, Plant, StageModel};
+use ecotwin::presets;
+use ecotwin::robust::{monte_carlo, run_one, Controller, DriverKind, McSettings, Scenario};
+use ecotwin::sim::SimOptions;
+use ecotwin::strategy::ThrottlePlan;
+use ecotwin::vehicle::Vehicle;
+
+/// The driver model.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum DriverArg {
+    /// The throttle imposed by position; the driver only steers (study test A).
+    Imposed,
+    /// The driver follows the dashboard cue: reaction, throttle error, quantisation (B).
+    Cue,
+    /// The driver's own pulse-and-glide strategy with catch-up (C).
+    Own,
+}
+
+/// The closed-loop policy.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum PolicyArg {
+    /// The DP's value function with time feedback over a family of λ.
+    Dp,
+}
+
+#[derive(Debug, Args)]
+pub struct RobustnessArgs {
+    /// Vehicle file or preset (a throttle-driven car).
+    #[arg(long, default_value = presets::DEFAULT_VEHICLE)]
+    pub vehicle: String,
+    /// Track file or preset.
+    #[arg(long, default_value = presets::DEFAULT_TRACK)]
+    pub track: String,
+    /// The plan: a strategy file or preset, or `dp` for the DP optimum's open-loop plan
+    /// [default: dp unless --policy].
+    #[arg(long, conflicts_with = "policy")]
+    pub strategy: Option<String>,
+    /// Drive the closed-loop DP policy instead of an open-loop plan.
+    #[arg(long, value_enum)]
+    pub policy: Option<PolicyArg>,
+    /// The driver model.
+    #[arg(long, value_enum, default_value_t = DriverArg::Imposed)]
+    pub driver: DriverArg,
+    /// Traffic: none, light, heavy, or a scenario file (.toml).
+    #[arg(long, default_value = "none")]
+    pub traffic: String,
+    /// Monte Carlo runs.
+    #[arg(long, default_value_t = 100)]
+    pub runs: usize,
+    /// Random seed (the same seed gives the same lines, drivers and traffic to every plan).
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Print one JSON object: runs, energy_j, lap_margin_s, p_late, nominal_energy_j.
+    #[arg(long)]
+    pub json: bool,
+    /// Write the trace of one run (by index, 0-based) to --trace-out, next to the nominal.
+    #[arg(long, requires = "trace_out")]
+    pub trace_run: Option<u64>,
+    /// CSV file of the traced run (its nominal run goes to the same name with `-nominal`).
+    #[arg(long, requires = "trace_run")]
+    pub trace_out: Option<PathBuf>,
+}
+
+/// λ multipliers of the closed-loop policy family (docs/model.md §16.5).
+pub const POLICY_FAMILY: [f64; 6] = [1.0, 1.25, 1.6, 2.5, 4.0, 8.0];
+
+fn traffic(arg: &str) -> Result<Scenario> {
+    if super::is_file_arg(arg) {
+        Ok(Scenario::from_file(Path::new(arg))?)
+    } else {
+        Ok(Scenario::preset(arg)?)
+    }
+}
+
+pub fn run(args: &RobustnessArgs, out: &mut dyn Write) -> Result<()> {
+    let Vehicle::SemCar(car) = super::load_vehicle(&args.vehicle)? else {
+        bail!("vehicle `{}` has no motor model: robustness drives a throttle-driven car (e.g. sem-uc)", args.vehicle);
+    };
+    let track = super::load_track(&args.track)?;
+    if track.time_limit_s().is_none() {
+        bail!(
+            "track `{}` has no time limit: lateness is measured against it",
+            track.meta.name
+        );
+    }
+    let scenario = traffic(&args.traffic)?;
+    let opts = SimOptions::default();
+    let need_dp = args.policy.is_some() || args.strategy.as_deref().is_none_or(|s| s == "dp");
+    let dp: Option<DpResult> = if need_dp {
+        let settings = DpSettings {
+            family_multipliers: if args.policy.is_some() {
+                POLICY_FAMILY.to_vec()
+            } else {
+                Vec::new()
+            },
+            ..DpSettings::default()
+        };
+        Some(optimize_run(&car, &track, &settings, &mut |_| {})?)
+    } else {
+        None
+    };
+    let plan: Option<ThrottlePlan> = match (&args.policy, args.strategy.as_deref(), &dp) {
+        (Some(_), _, _) => None,
+        (None, Some(s), _) if s != "dp" => Some(super::load_strategy(s)?.plan()),
+        (None, _, Some(d)) => Some(d.strategy.plan()),
+        (None, _, None) => bail!("no plan: give --strategy or --policy"),
+    };
+    let model = StageModel {
+        plant: Plant::Sem(&car),
+        track: &track,
+        current_limit_a: car.battery.max_pack_current_a(),
+    };
+    let controller = match (&plan, &dp) {
+        (Some(p), _) => Controller::Plan(p),
+        (None, Some(d)) => Controller::Policy {
+            model,
+            policies: &d.family,
+        },
+        (None, None) => bail!("no plan: give --strategy or --policy"),
+    };
+    let settings = McSettings {
+        runs: args.runs,
+        seed: args.seed,
+        driver: match args.driver {
+            DriverArg::Imposed => DriverKind::Imposed,
+            DriverArg::Cue => DriverKind::Cue,
+            DriverArg::Own => DriverKind::Own,
+        },
+        human: HumanParams::default(),
+        own: OwnParams::default(),
+        opts,
+    };
+    let (results, rep) = monte_carlo(&car, &track, &controller, &scenario, &settings)?;
+    if let (Some(i), Some(path)) = (args.trace_run, &args.trace_out) {
+        let traced = McSettings {
+            opts: SimOptions {
+                record_trace: true,
+                ..settings.opts.clone()
+            },
+            ..settings.clone()
+        };
+        let (_, _, trace) = run_one(&car, &track, &controller, &scenario, &traced, i)?;
+        super::write_file(path, &trace.to_csv())?;
+        let nominal = McSettings {
+            human: HumanParams::exact(),
+            driver: DriverKind::Imposed,
+            ..traced
+        };
+        let (_, _, nt) = run_one(
+            &car,
+            &track,
+            &controller,
+            &Scenario::preset("none")?,
+            &nominal,
+            0,
+        )?;
+        let stem = path.with_extension("");
+        super::write_file(
+            &PathBuf::from(format!("{}-nominal.csv", stem.display())),
+            &nt.to_csv(),
+        )?;
+    }
+    if args.json {
+        writeln!(out, "{}", super::json("robustness report", &rep)?)?;
+        return Ok(());
+    }
+    let what = match (&args.policy, args.strategy.as_deref()) {
+        (Some(_), _) => "closed-loop DP policy".to_string(),
+        (None, Some(s)) if s != "dp" => format!("plan {s}"),
+        _ => "DP optimum plan (open loop)".to_string(),
+    };
+    let rel = |e: f64| 100.0 * (e / rep.nominal_energy_j - 1.0);
+    let n = results.len().max(1) as f64;
+    writeln!(
+        out,
+        "robustness: {what} on {}, driver {:?}, traffic {}, {} runs, seed {}",
+        track.meta.name, settings.driver, scenario.name, rep.runs, args.seed
+    )?;
+    writeln!(
+        out,
+        "  nominal energy      {:>10.1} J",
+        rep.nominal_energy_j
+    )?;
+    let e = &rep.energy_j;
+    writeln!(
+        out,
+        "  energy mean         {:>10.1} J  ({:+.2} % over nominal)",
+        e.mean,
+        rel(e.mean)
+    )?;
+    writeln!(
+        out,
+        "  energy p05/p50/p95  {:>10.1} / {:.1} / {:.1} J",
+        e.p05, e.p50, e.p95
+    )?;
+    writeln!(
+        out,
+        "  energy max (worst)  {:>10.1} J  ({:+.2} %)",
+        e.max,
+        rel(e.max)
+    )?;
+    let m = &rep.lap_margin_s;
+    writeln!(
+        out,
+        "  lap margin mean     {:>10.2} s  (p05 {:.2} s, min {:.2} s)",
+        m.mean, m.p05, m.min
+    )?;
+    writeln!(out, "  P(late)             {:>10.3}", rep.p_late)?;
+    writeln!(
+        out,
+        "  traffic per run     {:>10.2} passes, {:.2} yellow flags, {:.2} s blocked",
+        results.iter().map(|r| r.passes as f64).sum::<f64>() / n,
+        results.iter().map(|r| r.flags as f64).sum::<f64>() / n,
+        results.iter().map(|r| r.blocked_s).sum::<f64>() / n
+    )?;
+    Ok(())
+}

@@ -1,0 +1,95 @@
+//! `ecotwin robustness` through the real binary: the JSON shape, common random numbers
+//! across plans, and clear errors.
+
+use std::process::Command;
+
+fn ecotwin() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_ecotwin"))
+}
+
+fn run_json(args: &[&str]) -> serde_json::Value {
+    let out = ecotwin()
+        .arg("robustness")
+        .args(args)
+        .arg("--json")
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    serde_json::from_slice(&out.stdout).unwrap()
+}
+
+fn keys(v: &serde_json::Value) -> Vec<String> {
+    v.as_object().unwrap().keys().cloned().collect()
+}
+
+#[test]
+fn json_has_exactly_the_documented_fields() {
+    let v = run_json(&[
+        "--strategy",
+        "reference",
+        "--driver",
+        "cue",
+        "--traffic",
+        "light",
+        "--runs",
+        "6",
+    ]);
+    assert_eq!(
+        keys(&v),
+        [
+            "runs",
+            "energy_j",
+            "lap_margin_s",
+            "p_late",
+            "nominal_energy_j"
+        ]
+    );
+    assert_eq!(keys(&v["energy_j"]), ["mean", "p05", "p50", "p95", "max"]);
+    assert_eq!(keys(&v["lap_margin_s"]), ["mean", "p05", "min"]);
+    assert_eq!(v["runs"], 6);
+    let e = &v["energy_j"];
+    let f = |k: &str| e[k].as_f64().unwrap();
+    assert!(f("p05") <= f("p50") && f("p50") <= f("p95") && f("p95") <= f("max"));
+    // the same seed gives the same report
+    let w = run_json(&[
+        "--strategy",
+        "reference",
+        "--driver",
+        "cue",
+        "--traffic",
+        "light",
+        "--runs",
+        "6",
+    ]);
+    assert_eq!(v, w);
+}
+
+#[test]
+fn a_missing_scenario_file_and_a_bad_flag_are_clear_errors() {
+    let out = ecotwin()
+        .args([
+            "robustness",
+            "--strategy",
+            "reference",
+            "--traffic",
+            "nowhere/busy.toml",
+            "--runs",
+            "2",
+        ])
+        .output()
+        .unwrap();
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("nowhere/busy.toml"), "{err}");
+    let out = ecotwin()
+        .args(["robustness", "--strategy", "reference", "--runs", "0"])
+        .output()
+        .unwrap();
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("runs"), "{err}");
+}
