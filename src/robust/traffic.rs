@@ -9,8 +9,9 @@
 //! - A pass may start when the ego car is within g + 10 m of the car, outside every
 //!   yellow-flag zone, and the track ahead is straight (every radius ≥ R_min) and free of
 //!   yellow-flag zones for the distance the pass takes, max(v, v_i)·T_pass + 2·g. The driver
-//!   then gives full throttle until the ego car is g ahead of the car (a pass once begun is
-//!   completed).
+//!   then gives full throttle until the ego car is g ahead of the car. A pass that reaches a
+//!   yellow-flag zone, or has not succeeded after 3·T_pass, is given up: the ego car drops
+//!   back behind the car (capped at its speed until it is g behind).
 //! - A yellow flag at a stopped car p: from p − d_before to p + d_after the speed is capped
 //!   at v_y (and approached on the braking envelope), and no pass may start or run. While
 //!   the stopped car is recovered, it blocks the line for b seconds from the moment the ego
@@ -100,14 +101,26 @@ pub struct TrafficLog {
     pub flags: usize,
     /// Time spent at rest behind a blocking car [s].
     pub blocked_s: f64,
+    /// Passes given up (a yellow-flag zone reached, or too long).
+    pub aborted: usize,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq)]
 enum CarState {
     Ahead,
-    Passing,
+    /// Being passed since this time [s].
+    Passing(f64),
     Passed,
 }
+
+impl CarState {
+    fn passing(&self) -> bool {
+        matches!(self, CarState::Passing(_))
+    }
+}
+
+/// A pass not done after this many times its duration is given up [-].
+const PASS_TIMEOUT: f64 = 3.0;
 
 /// Lifting margin below a cap [m/s].
 const LIFT_MPS: f64 = 0.1;
@@ -218,17 +231,24 @@ impl<'t, S: ThrottleSource> InTraffic<'t, S> {
         if v <= 0.0 && self.cap(obs) <= LIFT_MPS {
             self.log.blocked_s += dt;
         }
-        let passing = self.cars.contains(&CarState::Passing);
+        let passing = self.cars.iter().any(CarState::passing);
+        let in_zone = self.traffic.flags.iter().any(|f| f.contains(s));
         for i in 0..self.cars.len() {
             let x = self.car_at(i, t);
             match self.cars[i] {
-                CarState::Passing | CarState::Ahead if s > x + g => self.cars[i] = CarState::Passed,
-                CarState::Ahead if !passing && x - s <= g + PASS_REACH_M => {
+                CarState::Passing(_) | CarState::Ahead if s > x + g => {
+                    self.cars[i] = CarState::Passed
+                }
+                CarState::Passing(t0) if in_zone || t - t0 > PASS_TIMEOUT * self.traffic.pass_s => {
+                    self.cars[i] = CarState::Ahead;
+                    self.log.aborted += 1;
+                }
+                CarState::Ahead if !passing && !in_zone && x - s <= g + PASS_REACH_M => {
                     let need =
                         v.max(self.traffic.cars[i].speed_mps) * self.traffic.pass_s + 2.0 * g;
                     let k = (s.max(0.0) as usize).min(self.straight_m.len() - 1);
                     if self.straight_m[k] >= need && self.zone_free(s, s + need) {
-                        self.cars[i] = CarState::Passing;
+                        self.cars[i] = CarState::Passing(t);
                         self.log.passes += 1;
                         return;
                     }
@@ -254,10 +274,11 @@ impl<S: ThrottleSource> ThrottleSource for InTraffic<'_, S> {
         self.update(obs);
         let cap = self.cap(obs);
         let own = seg.throttle(obs.time_s, obs.distance_m);
-        let h = if self.cars.contains(&CarState::Passing) {
-            Some(1.0)
-        } else if obs.speed_mps >= cap - LIFT_MPS {
+        // at a cap the driver lifts, passing or not: the motor never pushes against the brake
+        let h = if obs.speed_mps >= cap - LIFT_MPS {
             Some(0.0)
+        } else if self.cars.iter().any(CarState::passing) {
+            Some(1.0)
         } else if own <= 0.0 && obs.speed_mps < self.restart_mps && cap > self.restart_mps {
             Some(RESTART_THROTTLE)
         } else {
