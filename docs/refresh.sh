@@ -42,6 +42,21 @@ section_fuzzing() {
     run cargo test --release --quiet --test fuzz_corpus
 }
 
+section_robustness() {
+    say "docs/robustness.md: the A/B/C table and the closed-loop policy against the plan"
+    local t c
+    for t in sem-london-2017 brooklands-like; do
+        for c in "imposed none" "cue none" "cue light" "own none" "own light" "cue heavy" "own heavy"; do
+            set -- $c
+            run "$E" robustness --track "$t" --driver "$1" --traffic "$2" --runs 200 --seed 1 --json
+        done
+        for c in "imposed none" "imposed light" "imposed heavy" "cue light" "cue heavy"; do
+            set -- $c
+            run "$E" robustness --track "$t" --policy dp --driver "$1" --traffic "$2" --runs 200 --seed 1 --json
+        done
+    done
+}
+
 filter="${1:-}"
 for f in $(declare -F | awk '{print $3}' | grep '^section_'); do
     if [[ -z "$filter" || "$f" == *"$filter"* ]]; then

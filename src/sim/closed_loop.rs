@@ -12,7 +12,7 @@
 //! speed cap after each step ([`ThrottleSource::speed_cap_mps`], traffic and yellow flags):
 //! the wheels are braked to the cap at the end of the step, the kinetic energy removed
 //! (car and wheels; an engaged rotor keeps its speed and overruns on the freewheel) is
-//! booked as [`super::Flow::Brake`], and the ledger still closes (docs/model.md §13). Caps
+//! booked as [`super::Flow::Brake`], and the ledger still closes (docs/model.md §16.0). Caps
 //! applied at every step end of at most `step_s` brake at most at the rate the cap itself
 //! falls, so a cap that follows a braking envelope v_cap(s) = √(v_L² + 2·a_b·d) brakes the
 //! car at a_b.
