@@ -198,3 +198,54 @@ fn the_own_strategy_finishes_with_traffic() {
         sum.balance_error_rel()
     );
 }
+
+#[test]
+fn the_closed_loop_policy_drives_the_dp_path_and_is_late_less_often_in_traffic() {
+    use ecotwin::optimize::dp::{optimize_run, DpSettings, Plant, StageModel};
+    let car = presets::sem_car();
+    let track = presets::track("sem-london-2017").unwrap();
+    let settings = DpSettings {
+        family_multipliers: vec![1.0, 1.25, 1.6, 2.5, 4.0, 8.0],
+        ..DpSettings::default()
+    };
+    let dp = optimize_run(&car, &track, &settings, &mut |_| {}).unwrap();
+    let model = StageModel {
+        plant: Plant::Sem(&car),
+        track: &track,
+        current_limit_a: car.battery.max_pack_current_a(),
+    };
+    let policy = Controller::Policy {
+        model,
+        policies: &dp.family,
+    };
+    // undisturbed, the policy is the DP's path driven in closed loop: within 1 % of its
+    // energy, and on time
+    let nominal = ecotwin::robust::nominal(&car, &track, &policy, &SimOptions::default()).unwrap();
+    assert!(
+        (nominal.energy_j / dp.path.energy_j - 1.0).abs() < 0.01,
+        "{} J vs the DP's {} J",
+        nominal.energy_j,
+        dp.path.energy_j
+    );
+    assert!(
+        nominal.time_s <= track.time_limit_s().unwrap(),
+        "{}",
+        nominal.time_s
+    );
+    // in traffic, with the same scenarios, it is late less often than the open-loop plan
+    let plan = dp.strategy.plan();
+    let light = Scenario::preset("light").unwrap();
+    let s = settings_for(DriverKind::Imposed, 40);
+    let (_, open) = monte_carlo(&car, &track, &Controller::Plan(&plan), &light, &s).unwrap();
+    let (_, closed) = monte_carlo(&car, &track, &policy, &light, &s).unwrap();
+    assert!(
+        closed.p_late + 0.2 < open.p_late,
+        "policy {} vs plan {}",
+        closed.p_late,
+        open.p_late
+    );
+}
+
+fn settings_for(driver: DriverKind, runs: usize) -> McSettings {
+    settings(driver, HumanParams::default(), runs)
+}

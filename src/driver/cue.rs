@@ -123,3 +123,57 @@ impl<S: ThrottleSource> ThrottleSource for CueFollower<S> {
         self.inner.speed_cap_mps(&o)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::robust::draw::{rng, Stream};
+    use crate::strategy::{ThrottlePlan, ThrottleRunner};
+
+    fn at(t: f64) -> Observation {
+        Observation {
+            time_s: t,
+            distance_m: 0.0,
+            speed_mps: 0.0,
+            engaged: true,
+            rotor_rad_s: 0.0,
+            soc: 1.0,
+            v_rc: 0.0,
+        }
+    }
+
+    #[test]
+    fn the_cue_is_quantised_and_followed_a_reaction_time_later() {
+        // the plan steps from 0 to 0.43 at t = 1 s
+        let plan =
+            ThrottlePlan::TimePoints(vec![(0.0, 0.0), (1.0, 0.0), (1.0, 0.43), (20.0, 0.43)]);
+        let human = HumanParams {
+            throttle_error_sd: 0.0,
+            ..HumanParams::default()
+        };
+        let mut d = CueFollower::new(
+            ThrottleRunner::new(&plan),
+            human,
+            0.2,
+            rng(3, 0, Stream::Driver),
+        );
+        let tau = d.reaction_s();
+        assert!(tau > 0.2 && tau < 5.0, "{tau}");
+        let mut first_on = None;
+        for i in 0..60 {
+            let t = 0.2 * i as f64;
+            let h = d.segment(&at(t), 1e-6).throttle(t, 0.0);
+            if h > 0.0 && first_on.is_none() {
+                first_on = Some(t);
+                // shown in steps of 0.1
+                assert!((h - 0.4).abs() < 1e-12, "{h}");
+            }
+        }
+        // acted on at the first decision at least τ after the cue
+        let on = first_on.unwrap();
+        assert!(
+            on >= 1.0 + tau - 1e-9 && on < 1.0 + tau + 0.2 + 1e-9,
+            "{on} vs τ = {tau}"
+        );
+    }
+}
