@@ -249,3 +249,44 @@ fn the_closed_loop_policy_drives_the_dp_path_and_is_late_less_often_in_traffic()
 fn settings_for(driver: DriverKind, runs: usize) -> McSettings {
     settings(driver, HumanParams::default(), runs)
 }
+
+#[test]
+fn the_robust_plan_meets_its_late_bound_on_fresh_scenarios_where_the_optimum_does_not() {
+    use ecotwin::optimize::dp::DpSettings;
+    use ecotwin::robust::margin::{robust_dp_plan, RobustSettings};
+    let car = presets::sem_car();
+    let track = presets::track("brooklands-like").unwrap();
+    let none = Scenario::preset("none").unwrap();
+    let mc = |runs, seed| McSettings {
+        seed,
+        ..settings(DriverKind::Cue, HumanParams::default(), runs)
+    };
+    let rs = RobustSettings {
+        epsilon: 0.1,
+        max_margin_s: 20.0,
+        train: mc(60, 11),
+        eval: mc(120, 12),
+    };
+    let dp = DpSettings {
+        ds_m: 4.0,
+        dv_mps: 0.1,
+        ..DpSettings::default()
+    };
+    let r = robust_dp_plan(&car, &track, &dp, &none, &rs).unwrap();
+    assert!(r.margin_s > 0.0 && r.margin_s < 20.0, "{}", r.margin_s);
+    assert!(r.train.p_late <= 0.1, "{}", r.train.p_late);
+    // fresh scenarios: the robust plan is late far less often than the nominal optimum,
+    // and pays for it in energy
+    assert!(r.nominal_eval.p_late > 0.2, "{}", r.nominal_eval.p_late);
+    assert!(r.eval.p_late < 0.2, "{}", r.eval.p_late);
+    assert!(r.eval.energy_j.mean > r.nominal_eval.energy_j.mean);
+    // the same seed for training and evaluation is refused
+    let same = RobustSettings {
+        eval: mc(10, 11),
+        ..rs.clone()
+    };
+    let e = robust_dp_plan(&car, &track, &dp, &none, &same)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("eval.seed"), "{e}");
+}

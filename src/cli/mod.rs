@@ -8,6 +8,7 @@ pub mod optimum;
 pub mod pareto;
 pub mod presets_cmd;
 pub mod report;
+pub mod robust_opt;
 pub mod robustness;
 pub mod simulate;
 pub mod synth;

@@ -146,6 +146,8 @@ pub struct OptimizeArgs {
     pub grid: super::optimum::GridArgs,
     #[command(flatten)]
     pub run: RunArgs,
+    #[command(flatten)]
+    pub robust: super::robust_opt::RobustArgs,
 }
 
 /// The JSON summary of an optimisation (also written to `summary.json`).
@@ -341,6 +343,9 @@ pub(crate) fn report_interrupt(reason: TerminationReason, command: &str, out: &P
 }
 
 pub fn run(args: &OptimizeArgs, out: &mut dyn Write) -> Result<crate::Outcome> {
+    if args.robust.robust {
+        return super::robust_opt::run(args, out);
+    }
     match args.method {
         Method::Ga | Method::Hybrid => run_ga(args, out),
         m => super::optimum::run(args, m, out),

@@ -27,6 +27,17 @@ pub enum DriverArg {
     Own,
 }
 
+impl DriverArg {
+    /// The library's driver kind.
+    pub fn kind(self) -> DriverKind {
+        match self {
+            DriverArg::Imposed => DriverKind::Imposed,
+            DriverArg::Cue => DriverKind::Cue,
+            DriverArg::Own => DriverKind::Own,
+        }
+    }
+}
+
 /// The closed-loop policy.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
 pub enum PolicyArg {
@@ -75,7 +86,8 @@ pub struct RobustnessArgs {
 /// λ multipliers of the closed-loop policy family (docs/model.md §16.5).
 pub const POLICY_FAMILY: [f64; 6] = [1.0, 1.25, 1.6, 2.5, 4.0, 8.0];
 
-fn traffic(arg: &str) -> Result<Scenario> {
+/// A `--traffic` argument: a scenario file when it names one, else a preset.
+pub fn traffic(arg: &str) -> Result<Scenario> {
     if super::is_file_arg(arg) {
         Ok(Scenario::from_file(Path::new(arg))?)
     } else {
@@ -132,11 +144,7 @@ pub fn run(args: &RobustnessArgs, out: &mut dyn Write) -> Result<()> {
     let settings = McSettings {
         runs: args.runs,
         seed: args.seed,
-        driver: match args.driver {
-            DriverArg::Imposed => DriverKind::Imposed,
-            DriverArg::Cue => DriverKind::Cue,
-            DriverArg::Own => DriverKind::Own,
-        },
+        driver: args.driver.kind(),
         human: HumanParams::default(),
         own: OwnParams::default(),
         opts,

@@ -15,6 +15,7 @@
 //! or reaches it after the time limit; its lap-time margin is T_limit − T.
 
 pub mod draw;
+pub mod margin;
 pub mod scenario;
 pub mod traffic;
 
