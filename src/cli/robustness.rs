@@ -10,6 +10,7 @@ use clap::{Args, ValueEnum};
 use ecotwin::driver::human::HumanParams;
 use ecotwin::driver::own::OwnParams;
 use ecotwin::optimize::dp::{optimize_run, DpResult, DpSettings, Plant, StageModel};
+use ecotwin::plot::builders::{lap_comparison, LapRun};
 use ecotwin::presets;
 use ecotwin::robust::{monte_carlo, run_one, Controller, DriverKind, McSettings, Scenario};
 use ecotwin::sim::SimOptions;
@@ -81,6 +82,10 @@ pub struct RobustnessArgs {
     /// CSV file of the traced run (its nominal run goes to the same name with `-nominal`).
     #[arg(long, requires = "trace_run")]
     pub trace_out: Option<PathBuf>,
+    /// Also draw the traced run against its nominal run (speed and throttle by distance) to
+    /// this PNG file.
+    #[arg(long, requires = "trace_run")]
+    pub plot: Option<PathBuf>,
 }
 
 /// λ multipliers of the closed-loop policy family (docs/model.md §16.5).
@@ -151,6 +156,12 @@ pub fn run(args: &RobustnessArgs, out: &mut dyn Write) -> Result<()> {
     };
     let (results, rep) = monte_carlo(&car, &track, &controller, &scenario, &settings)?;
     if let (Some(i), Some(path)) = (args.trace_run, &args.trace_out) {
+        if i >= results.len() as u64 {
+            bail!(
+                "--trace-run {i}: expected a run index below --runs {}",
+                results.len()
+            );
+        }
         let traced = McSettings {
             opts: SimOptions {
                 record_trace: true,
@@ -178,6 +189,32 @@ pub fn run(args: &RobustnessArgs, out: &mut dyn Write) -> Result<()> {
             &PathBuf::from(format!("{}-nominal.csv", stem.display())),
             &nt.to_csv(),
         )?;
+        if let Some(png) = &args.plot {
+            let lap = |label: String, t: &ecotwin::sim::Trace| -> LapRun {
+                (
+                    label,
+                    t.rows.iter().map(|r| r.distance_m).collect(),
+                    t.rows.iter().map(|r| r.speed_mps).collect(),
+                    t.rows.iter().map(|r| r.throttle).collect(),
+                )
+            };
+            let r = &results[i as usize];
+            let runs = [
+                lap("nominal".into(), &nt),
+                lap(
+                    format!(
+                        "run {i}, {:?}, traffic {}: {:+.1} % energy, margin {:+.1} s",
+                        settings.driver,
+                        scenario.name,
+                        100.0 * (r.energy_j / rep.nominal_energy_j - 1.0),
+                        r.margin_s
+                    ),
+                    &trace,
+                ),
+            ];
+            let title = format!("{}: plan against driven", track.meta.name);
+            lap_comparison(&runs, &title)?.to_png(png)?;
+        }
     }
     if args.json {
         writeln!(out, "{}", super::json("robustness report", &rep)?)?;
