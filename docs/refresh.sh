@@ -54,7 +54,11 @@ section_robustness() {
             set -- $c
             run "$E" robustness --track "$t" --policy dp --driver "$1" --traffic "$2" --runs 200 --seed 1 --json
         done
+        run "$E" optimize --robust --track "$t" --robust-driver cue --robust-traffic none --out "$(mktemp -d)"
     done
+    run "$E" optimize --robust --robust-driver cue --robust-traffic light --out "$(mktemp -d)" || true
+    run "$E" robustness --driver cue --traffic light --runs 10 --trace-run 2 --trace-out "$(mktemp -d)/d.csv" --plot docs/figures/robustness-disturbed-lap.png
+    run "$E" robustness --policy dp --driver cue --traffic light --runs 10 --trace-run 2 --trace-out "$(mktemp -d)/d.csv" --plot docs/figures/robustness-disturbed-lap-policy.png
 }
 
 filter="${1:-}"
