@@ -6,7 +6,7 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-use anyhow::{bail, Result};
+use anyhow::{bail, Context, Result};
 use clap::{Args, ValueEnum};
 use ecotwin::io::staged::StagedDir;
 use ecotwin::optimize::dp::{optimize_run, DpEvent, DpResult, DpSettings, Plant};
@@ -260,6 +260,9 @@ pub struct PlanSummary {
     pub reference_km_per_kwh: f64,
     pub improvement_pct: f64,
     pub energy_saving_pct: f64,
+    /// Whether the reference run is feasible (a one-lap reference over several laps, or
+    /// with stops, usually is not: its improvement is then no measure).
+    pub reference_feasible: bool,
     pub feasible: bool,
     pub violations: Vec<String>,
     pub max_battery_current_a: f64,
@@ -341,6 +344,7 @@ fn summary(
         reference_km_per_kwh: reference.km_per_kwh,
         improvement_pct: 100.0 * (sum.km_per_kwh / reference.km_per_kwh - 1.0),
         energy_saving_pct: 100.0 * (1.0 - sum.energy_j / reference.energy_j),
+        reference_feasible: reference.feasible,
         feasible: sum.feasible,
         violations: sum.violations.clone(),
         max_battery_current_a: sum.max_battery_current_a,
@@ -395,7 +399,15 @@ fn write_plan(
 
 /// `optimize dp|planner|bound|compare`.
 pub fn run(args: &OptimizeArgs, method: Method, out: &mut dyn Write) -> Result<crate::Outcome> {
+    refuse_search_flags(args, method)?;
     let p = prepare(args)?;
+    if let Some(threads) = args.run.threads {
+        // one command per process: the global pool serves the DP's stage sweep
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads.max(1))
+            .build_global()
+            .context("setting up the worker threads")?;
+    }
     match method {
         Method::Dp => dp(args, &p, out)?,
         Method::Planner => planner(args, &p, out)?,
@@ -404,6 +416,27 @@ pub fn run(args: &OptimizeArgs, method: Method, out: &mut dyn Write) -> Result<c
         Method::Ga | Method::Hybrid => unreachable!("the GA methods run in optimize.rs"),
     }
     Ok(crate::Outcome::Completed)
+}
+
+/// dp, planner and bound have no population: the GA's flags are refused, not ignored
+/// (compare passes them to its GA runs, but cannot resume).
+fn refuse_search_flags(args: &OptimizeArgs, method: Method) -> Result<()> {
+    let mut given = args.run.search_flags_given();
+    if !args.seed_from.is_empty() {
+        given.push("--seed-from");
+    }
+    if method == Method::Compare {
+        given.retain(|f| *f == "--resume" || *f == "--seed-from");
+    }
+    if given.is_empty() {
+        return Ok(());
+    }
+    let name = format!("{method:?}").to_lowercase();
+    anyhow::bail!(
+        "`optimize {name}` does not take {}: {} for the genetic algorithm (`optimize ga` or `optimize hybrid`)",
+        given.join(", "),
+        if given.len() == 1 { "it is" } else { "they are" }
+    )
 }
 
 fn dp(args: &OptimizeArgs, p: &Prepared, out: &mut dyn Write) -> Result<()> {
@@ -541,9 +574,9 @@ fn bound(args: &OptimizeArgs, p: &Prepared, out: &mut dyn Write) -> Result<()> {
     }
     writeln!(
         out,
-        "lower bound on {} ({} lap(s)): {:.1} J, so at most {:.1} km/kWh (Clarabel {}, {} iterations, {:.3} s)",
+        "lower bound on {} ({}): {:.1} J, so at most {:.1} km/kWh (Clarabel {}, {} iterations, {:.3} s)",
         p.track.meta.name,
-        p.track.meta.laps,
+        laps_text(p.track.meta.laps),
         plan.bound_j,
         ecotwin::sim::km_per_kwh(p.track.run_distance_m(), plan.bound_j),
         plan.status,
@@ -553,12 +586,24 @@ fn bound(args: &OptimizeArgs, p: &Prepared, out: &mut dyn Write) -> Result<()> {
     Ok(())
 }
 
+/// "1 lap", "3 laps".
+pub fn laps_text(laps: u32) -> String {
+    if laps == 1 {
+        "1 lap".to_string()
+    } else {
+        format!("{laps} laps")
+    }
+}
+
 /// The common table of a plan.
 pub fn print_plan(s: &PlanSummary, out: &mut dyn Write) -> Result<()> {
     writeln!(
         out,
-        "{} on {} with {} ({} lap(s))",
-        s.method, s.track, s.vehicle, s.laps
+        "{} on {} with {} ({})",
+        s.method,
+        s.track,
+        s.vehicle,
+        laps_text(s.laps)
     )?;
     writeln!(out, "                      reference        plan")?;
     writeln!(
@@ -566,10 +611,15 @@ pub fn print_plan(s: &PlanSummary, out: &mut dyn Write) -> Result<()> {
         "  energy [J]        {:>11.1} {:>11.1}",
         s.reference_energy_j, s.energy_j
     )?;
+    let versus = if s.reference_feasible {
+        format!("({:+.1} %)", s.improvement_pct)
+    } else {
+        "(the reference is infeasible on this run: no improvement is claimed)".to_string()
+    };
     writeln!(
         out,
-        "  km/kWh            {:>11.1} {:>11.1}   ({:+.1} %)",
-        s.reference_km_per_kwh, s.km_per_kwh, s.improvement_pct
+        "  km/kWh            {:>11.1} {:>11.1}   {versus}",
+        s.reference_km_per_kwh, s.km_per_kwh
     )?;
     writeln!(
         out,
