@@ -57,6 +57,9 @@ section_robustness() {
         run "$E" optimize --robust --track "$t" --robust-driver cue --robust-traffic none --out "$(mktemp -d)"
     done
     run "$E" optimize --robust --robust-driver cue --robust-traffic light --out "$(mktemp -d)" || true
+    for t in sem-london-2017 brooklands-like; do
+        run "$E" robustness --study --track "$t" --runs 200 --seed 1 --study-plot "docs/figures/robustness-study-$t.png"
+    done
     run "$E" robustness --driver cue --traffic light --runs 10 --trace-run 2 --trace-out "$(mktemp -d)/d.csv" --plot docs/figures/robustness-disturbed-lap.png
     run "$E" robustness --policy dp --driver cue --traffic light --runs 10 --trace-run 2 --trace-out "$(mktemp -d)/d.csv" --plot docs/figures/robustness-disturbed-lap-policy.png
 }

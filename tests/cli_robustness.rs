@@ -93,3 +93,35 @@ fn a_missing_scenario_file_and_a_bad_flag_are_clear_errors() {
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("runs"), "{err}");
 }
+
+#[test]
+fn the_study_prints_its_five_tests_and_draws_them() {
+    let dir = tempfile::tempdir().unwrap();
+    let png = dir.path().join("study.png");
+    let out = ecotwin()
+        .args([
+            "robustness",
+            "--study",
+            "--strategy",
+            "reference",
+            "--runs",
+            "3",
+            "--study-plot",
+        ])
+        .arg(&png)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = String::from_utf8_lossy(&out.stdout);
+    for t in ["A ", "B.1", "B.2", "C.1", "C.2"] {
+        assert!(
+            text.lines().any(|l| l.trim_start().starts_with(t)),
+            "{t} missing:\n{text}"
+        );
+    }
+    assert!(std::fs::metadata(&png).unwrap().len() > 1000);
+}

@@ -10,6 +10,7 @@ pub mod presets_cmd;
 pub mod report;
 pub mod robust_opt;
 pub mod robustness;
+pub mod robustness_study;
 pub mod simulate;
 pub mod synth;
 

@@ -86,6 +86,13 @@ pub struct RobustnessArgs {
     /// this PNG file.
     #[arg(long, requires = "trace_run")]
     pub plot: Option<PathBuf>,
+    /// Run the published study's five tests (A, B.1, B.2, C.1, C.2; the --driver is ignored)
+    /// and print them as one table; B.2 and C.2 use --traffic (default there: light).
+    #[arg(long, conflicts_with_all = ["json", "trace_run"])]
+    pub study: bool,
+    /// With --study: draw the energy and margin distributions per test to this PNG file.
+    #[arg(long, requires = "study")]
+    pub study_plot: Option<PathBuf>,
 }
 
 /// λ multipliers of the closed-loop policy family (docs/model.md §16.5).
@@ -154,6 +161,23 @@ pub fn run(args: &RobustnessArgs, out: &mut dyn Write) -> Result<()> {
         own: OwnParams::default(),
         opts,
     };
+    if args.study {
+        let busy = if args.traffic == "none" {
+            Scenario::preset("light")?
+        } else {
+            scenario
+        };
+        return super::robustness_study::run(
+            &car,
+            &track,
+            &controller,
+            &busy,
+            args.runs,
+            args.seed,
+            args.study_plot.as_deref(),
+            out,
+        );
+    }
     let (results, rep) = monte_carlo(&car, &track, &controller, &scenario, &settings)?;
     if let (Some(i), Some(path)) = (args.trace_run, &args.trace_out) {
         if i >= results.len() as u64 {
