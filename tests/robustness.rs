@@ -244,6 +244,25 @@ fn the_closed_loop_policy_drives_the_dp_path_and_is_late_less_often_in_traffic()
         closed.p_late,
         open.p_late
     );
+    // re-planning from the state when late: the DP's path undisturbed, and far smaller
+    // delays than the plan's in traffic
+    let replan = Controller::Replan {
+        model,
+        policies: &dp.family,
+    };
+    let nominal = ecotwin::robust::nominal(&car, &track, &replan, &SimOptions::default()).unwrap();
+    assert!(
+        (nominal.energy_j / dp.path.energy_j - 1.0).abs() < 0.01,
+        "{}",
+        nominal.energy_j
+    );
+    let (_, re) = monte_carlo(&car, &track, &replan, &light, &s).unwrap();
+    assert!(
+        re.lap_margin_s.p05 > open.lap_margin_s.p05 + 10.0,
+        "re-plan p05 margin {} s vs plan {} s",
+        re.lap_margin_s.p05,
+        open.lap_margin_s.p05
+    );
 }
 
 fn settings_for(driver: DriverKind, runs: usize) -> McSettings {

@@ -44,6 +44,8 @@ impl DriverArg {
 pub enum PolicyArg {
     /// The DP's value function with time feedback over a family of λ.
     Dp,
+    /// "Re-plan from here": open-loop DP plans, re-made from the state when late.
+    Replan,
 }
 
 #[derive(Debug, Args)]
@@ -147,6 +149,10 @@ pub fn run(args: &RobustnessArgs, out: &mut dyn Write) -> Result<()> {
     };
     let controller = match (&plan, &dp) {
         (Some(p), _) => Controller::Plan(p),
+        (None, Some(d)) if args.policy == Some(PolicyArg::Replan) => Controller::Replan {
+            model,
+            policies: &d.family,
+        },
         (None, Some(d)) => Controller::Policy {
             model,
             policies: &d.family,
@@ -245,6 +251,7 @@ pub fn run(args: &RobustnessArgs, out: &mut dyn Write) -> Result<()> {
         return Ok(());
     }
     let what = match (&args.policy, args.strategy.as_deref()) {
+        (Some(PolicyArg::Replan), _) => "re-planned DP plan".to_string(),
         (Some(_), _) => "closed-loop DP policy".to_string(),
         (None, Some(s)) if s != "dp" => format!("plan {s}"),
         _ => "DP optimum plan (open loop)".to_string(),

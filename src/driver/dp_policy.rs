@@ -49,23 +49,31 @@ impl<'a> PolicyDriver<'a> {
         }
     }
 
-    /// The index of the policy to drive at stage `k`, speed `v`, with `left_s` to go.
     fn pick(&self, k: usize, v: f64, coasting: bool, left_s: f64) -> usize {
-        let n = self.policies.len();
-        if n < 2 {
-            return 0;
-        }
-        for j in 0..n {
-            let (a, b) = if j + 1 < n { (j, j + 1) } else { (j - 1, j) };
-            let (pa, pb) = (&self.policies[a], &self.policies[b]);
-            let t_hat = (pb.value_at(k, v, coasting) - pa.value_at(k, v, coasting))
-                / (pb.lambda_j_per_s - pa.lambda_j_per_s);
-            if t_hat.is_finite() && t_hat <= left_s {
-                return j;
-            }
-        }
-        n - 1
+        pick(self.policies, k, v, coasting, left_s).0
     }
+}
+
+/// The least λ_j of `policies` whose estimated time to go T̂_j from stage `k`, speed `v`
+/// fits in `left_s` (the largest λ when none does), with T̂_j (see the module docs).
+pub fn pick(policies: &[Policy], k: usize, v: f64, coasting: bool, left_s: f64) -> (usize, f64) {
+    let n = policies.len();
+    let secant = |j: usize| {
+        let (a, b) = if j + 1 < n { (j, j + 1) } else { (j - 1, j) };
+        let (pa, pb) = (&policies[a], &policies[b]);
+        (pb.value_at(k, v, coasting) - pa.value_at(k, v, coasting))
+            / (pb.lambda_j_per_s - pa.lambda_j_per_s)
+    };
+    if n < 2 {
+        return (0, f64::NAN);
+    }
+    for j in 0..n {
+        let t_hat = secant(j);
+        if t_hat.is_finite() && t_hat <= left_s {
+            return (j, t_hat);
+        }
+    }
+    (n - 1, secant(n - 1))
 }
 
 impl ThrottleSource for PolicyDriver<'_> {

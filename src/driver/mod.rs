@@ -27,6 +27,7 @@ pub mod imposed;
 pub mod own;
 pub mod policy;
 pub mod reference;
+pub mod replan;
 pub mod tracking;
 
 pub use cycle_follower::CycleFollower;

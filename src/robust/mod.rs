@@ -27,6 +27,7 @@ use crate::driver::dp_policy::PolicyDriver;
 use crate::driver::human::HumanParams;
 use crate::driver::imposed::{DrivenLine, OnLine};
 use crate::driver::own::{OwnParams, OwnStrategy};
+use crate::driver::replan::Replanner;
 use crate::error::{Error, Result};
 use crate::optimize::dp::{Policy, StageModel};
 use crate::sim::closed_loop::ThrottleSource;
@@ -48,6 +49,11 @@ pub enum Controller<'a> {
     Plan(&'a ThrottlePlan),
     /// The closed-loop DP policy (policies λ ascending, [`PolicyDriver`]).
     Policy {
+        model: StageModel<'a>,
+        policies: &'a [Policy],
+    },
+    /// Open-loop DP plans re-made from the state when late ([`Replanner`]).
+    Replan {
         model: StageModel<'a>,
         policies: &'a [Policy],
     },
@@ -174,6 +180,9 @@ fn controller_source<'a>(c: &Controller<'a>, time_limit_s: f64) -> Box<dyn Throt
         Controller::Plan(p) => Box::new(ThrottleRunner::new(p)),
         Controller::Policy { model, policies } => {
             Box::new(PolicyDriver::new(model, policies, time_limit_s))
+        }
+        Controller::Replan { model, policies } => {
+            Box::new(Replanner::new(model, policies, time_limit_s))
         }
     }
 }
