@@ -53,6 +53,7 @@ section_robustness() {
         for c in "imposed none" "imposed light" "imposed heavy" "cue light" "cue heavy"; do
             set -- $c
             run "$E" robustness --track "$t" --policy dp --driver "$1" --traffic "$2" --runs 200 --seed 1 --json
+            run "$E" robustness --track "$t" --policy replan --driver "$1" --traffic "$2" --runs 200 --seed 1 --json
         done
         run "$E" optimize --robust --track "$t" --robust-driver cue --robust-traffic none --out "$(mktemp -d)"
     done
