@@ -42,6 +42,29 @@ section_fuzzing() {
     run cargo test --release --quiet --test fuzz_corpus
 }
 
+section_robustness() {
+    say "docs/robustness.md: the A/B/C table and the closed-loop policy against the plan"
+    local t c
+    for t in sem-london-2017 brooklands-like; do
+        for c in "imposed none" "cue none" "cue light" "own none" "own light" "cue heavy" "own heavy"; do
+            set -- $c
+            run "$E" robustness --track "$t" --driver "$1" --traffic "$2" --runs 200 --seed 1 --json
+        done
+        for c in "imposed none" "imposed light" "imposed heavy" "cue light" "cue heavy"; do
+            set -- $c
+            run "$E" robustness --track "$t" --policy dp --driver "$1" --traffic "$2" --runs 200 --seed 1 --json
+            run "$E" robustness --track "$t" --policy replan --driver "$1" --traffic "$2" --runs 200 --seed 1 --json
+        done
+        run "$E" optimize --robust --track "$t" --robust-driver cue --robust-traffic none --out "$(mktemp -d)"
+    done
+    run "$E" optimize --robust --robust-driver cue --robust-traffic light --out "$(mktemp -d)" || true
+    for t in sem-london-2017 brooklands-like; do
+        run "$E" robustness --study --track "$t" --runs 200 --seed 1 --study-plot "docs/figures/robustness-study-$t.png"
+    done
+    run "$E" robustness --driver cue --traffic light --runs 10 --trace-run 2 --trace-out "$(mktemp -d)/d.csv" --plot docs/figures/robustness-disturbed-lap.png
+    run "$E" robustness --policy dp --driver cue --traffic light --runs 10 --trace-run 2 --trace-out "$(mktemp -d)/d.csv" --plot docs/figures/robustness-disturbed-lap-policy.png
+}
+
 section_optimizers() {
     say "docs/optimizers.md §1-4 and docs/benchmarks.md (g): the DP, compare on three laps, races, the GA tables"
     local d

@@ -22,7 +22,7 @@ struct Cli {
 enum Command {
     /// Optimise a throttle plan (default: the DP optimum on the built-in car and track).
     Optimize(cli::optimize::OptimizeArgs),
-    /// Pareto front of several objectives by NSGA-II (default: lap energy against lap time).
+    /// Pareto front of several objectives by NSGA-II (default: the bus's policy, battery fade against SoC and lateness).
     Pareto(cli::pareto::ParetoArgs),
     /// Compare the model with logged trips: per trip, per segment, per regime.
     Compare(cli::measure::MeasureArgs),
@@ -32,6 +32,8 @@ enum Command {
     Calibrate(cli::measure::CalibrateArgs),
     /// The loop in one command: diagnose, add the top effect, calibrate, repeat; a table of steps.
     Explain(cli::explain::ExplainArgs),
+    /// Monte Carlo of a plan or the closed-loop DP policy under a human driver and traffic.
+    Robustness(cli::robustness::RobustnessArgs),
     /// Simulate one run: a strategy on a track (forward) or a speed trace (backward).
     Simulate(cli::simulate::SimulateArgs),
     /// Write measured-style logs from the twin with a hidden effect and sensor trouble.
@@ -84,6 +86,7 @@ fn run(cli: Cli, out: &mut dyn Write) -> anyhow::Result<Outcome> {
         Command::Optimize(args) => cli::optimize::run(&args, out),
         Command::Pareto(args) => cli::pareto::run(&args, out),
         Command::Simulate(args) => done(cli::simulate::run(&args, out)),
+        Command::Robustness(args) => done(cli::robustness::run(&args, out)),
         Command::Compare(args) => done(cli::measure::run_compare(&args, out)),
         Command::Diagnose(args) => done(cli::measure::run_diagnose(&args, out)),
         Command::Calibrate(args) => done(cli::measure::run_calibrate(&args, out)),

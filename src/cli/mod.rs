@@ -9,6 +9,9 @@ pub mod optimum;
 pub mod pareto;
 pub mod presets_cmd;
 pub mod report;
+pub mod robust_opt;
+pub mod robustness;
+pub mod robustness_study;
 pub mod simulate;
 pub mod synth;
 
