@@ -125,3 +125,72 @@ fn the_study_prints_its_five_tests_and_draws_them() {
     }
     assert!(std::fs::metadata(&png).unwrap().len() > 1000);
 }
+
+/// `optimize ga --robust`: one GA run per margin tried; the robust GA plan is late in at most
+/// ε of the training scenarios, less often than the GA's nominal plan on the fresh ones, and
+/// its file drives `simulate`.
+#[test]
+fn the_robust_ga_plan_meets_its_late_bound_on_training_scenarios() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = ecotwin()
+        .args([
+            "optimize",
+            "ga",
+            "--robust",
+            "--robust-driver",
+            "cue",
+            "--epsilon",
+            "0.1",
+            "--train-runs",
+            "60",
+            "--eval-runs",
+            "120",
+            "--max-margin-s",
+            "30",
+            "--population",
+            "24",
+            "--generations",
+            "10",
+            "--track",
+            "brooklands-like",
+            "--reference",
+            "reference-brooklands",
+            "--quiet",
+            "--json",
+            "--out",
+        ])
+        .arg(dir.path())
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let s: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(s["method"], "ga");
+    let margin = s["margin_s"].as_f64().unwrap();
+    assert!(margin > 0.0 && margin <= 30.0, "{s}");
+    assert!(s["train"]["p_late"].as_f64().unwrap() <= 0.1, "{s}");
+    assert!(
+        s["eval"]["p_late"].as_f64().unwrap() < s["nominal_eval"]["p_late"].as_f64().unwrap(),
+        "{s}"
+    );
+    let plan = dir.path().join("robust-strategy.toml");
+    let sim = ecotwin()
+        .args([
+            "simulate",
+            "--track",
+            "brooklands-like",
+            "--json",
+            "--strategy",
+        ])
+        .arg(&plan)
+        .output()
+        .unwrap();
+    assert!(
+        sim.status.success(),
+        "{}",
+        String::from_utf8_lossy(&sim.stderr)
+    );
+}

@@ -54,7 +54,7 @@ fn plan_row(method: &'static str, sum: &Summary, trace: &Trace, wall_s: f64) -> 
 }
 
 /// The GA of the published method (seeded or not) on `p`: its best plan.
-fn ga_plan(
+pub(crate) fn ga_plan(
     args: &OptimizeArgs,
     p: &Prepared,
     seeded: &[ecotwin::optimize::encoding::Genome],

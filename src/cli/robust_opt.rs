@@ -1,5 +1,5 @@
-//! `ecotwin optimize --robust`: the DP plan with the least time margin that keeps P(late) ≤ ε
-//! on sampled driver-and-traffic scenarios, evaluated on fresh ones
+//! `ecotwin optimize [dp|ga] --robust`: the DP's (or the GA's) plan with the least time margin
+//! that keeps P(late) ≤ ε on sampled driver-and-traffic scenarios, evaluated on fresh ones
 //! ([`ecotwin::robust::margin`], docs/robustness.md).
 
 use std::io::Write;
@@ -8,17 +8,19 @@ use anyhow::{bail, Result};
 use clap::Args;
 use ecotwin::driver::human::HumanParams;
 use ecotwin::driver::own::OwnParams;
-use ecotwin::robust::margin::{robust_dp_plan, RobustSettings};
+use ecotwin::optimize::encoding::Encoding;
+use ecotwin::robust::margin::{robust_dp_plan, robust_plan, RobustSettings};
 use ecotwin::robust::{DriverKind, McReport, McSettings};
 use serde::Serialize;
 
-use super::optimize::{Method, OptimizeArgs};
+use super::optimize::{IndexArg, Method, OptimizeArgs};
+use super::optimum::Prepared;
 use super::robustness::DriverArg;
 
 /// Flags of `optimize --robust`.
 #[derive(Debug, Args)]
 pub struct RobustArgs {
-    /// Minimise the energy subject to P(late) ≤ ε over sampled scenarios (method dp).
+    /// Minimise the energy subject to P(late) ≤ ε over sampled scenarios (method dp or ga).
     #[arg(long)]
     pub robust: bool,
     /// Largest P(late) of the robust plan.
@@ -50,7 +52,9 @@ struct RobustSummary<'a> {
     epsilon: f64,
     driver: DriverKind,
     traffic: &'a str,
-    dp_solves: usize,
+    method: &'static str,
+    /// Optimiser runs made (DP solves or GA runs), one per margin tried.
+    solves: usize,
     train: &'a McReport,
     eval: &'a McReport,
     nominal_eval: &'a McReport,
@@ -60,8 +64,8 @@ struct RobustSummary<'a> {
 
 pub fn run(args: &OptimizeArgs, out: &mut dyn Write) -> Result<crate::Outcome> {
     let r = &args.robust;
-    if args.method != Method::Dp {
-        bail!("--robust: only the dp method has a robust variant (the GA's is not built yet)");
+    if !matches!(args.method, Method::Dp | Method::Ga) {
+        bail!("--robust: the dp and ga methods have a robust variant; `optimize dp --robust` or `optimize ga --robust`");
     }
     let p = super::optimum::prepare(args)?;
     if p.opts.lap_stop.is_some() {
@@ -82,7 +86,30 @@ pub fn run(args: &OptimizeArgs, out: &mut dyn Write) -> Result<crate::Outcome> {
         train: mc(r.train_runs, r.robust_seed),
         eval: mc(r.eval_runs, r.robust_seed.wrapping_add(1)),
     };
-    let plan = robust_dp_plan(&p.car, &p.track, &p.dp_settings(&args.grid), &scenario, &rs)?;
+    let (plan, method) = if args.method == Method::Ga {
+        let encoding = match args.index {
+            IndexArg::Time => Encoding::time(args.max_pulses),
+            IndexArg::Distance => Encoding::distance(args.max_pulses, args.distance_step_m),
+        };
+        // one GA run per margin tried, on the track with its time limit shortened
+        let mut plan_for = |time_limit_s: f64| -> ecotwin::Result<ecotwin::strategy::Strategy> {
+            let mut track = p.track.clone();
+            track.meta.time_limit_s = Some(time_limit_s);
+            let q = Prepared {
+                car: p.car.clone(),
+                track,
+                reference: p.reference.clone(),
+                opts: p.opts.clone(),
+            };
+            super::compare::ga_plan(args, &q, &[], &encoding)
+                .map_err(|e| ecotwin::Error::Optimizer(format!("robust GA: {e:#}")))
+        };
+        let plan = robust_plan(&p.car, &p.track, &mut plan_for, "robust-ga", &scenario, &rs)?;
+        (plan, "ga")
+    } else {
+        let dp = p.dp_settings(&args.grid);
+        (robust_dp_plan(&p.car, &p.track, &dp, &scenario, &rs)?, "dp")
+    };
     let price = 100.0 * (plan.eval.energy_j.mean / plan.nominal_eval.energy_j.mean - 1.0);
     std::fs::create_dir_all(&args.out)
         .map_err(|e| anyhow::anyhow!("{}: {e}", args.out.display()))?;
@@ -93,7 +120,8 @@ pub fn run(args: &OptimizeArgs, out: &mut dyn Write) -> Result<crate::Outcome> {
         epsilon: r.epsilon,
         driver: rs.train.driver,
         traffic: &scenario.name,
-        dp_solves: plan.solves,
+        method,
+        solves: plan.solves,
         train: &plan.train,
         eval: &plan.eval,
         nominal_eval: &plan.nominal_eval,
@@ -105,13 +133,19 @@ pub fn run(args: &OptimizeArgs, out: &mut dyn Write) -> Result<crate::Outcome> {
     }
     writeln!(
         out,
-        "robust DP plan on {}: driver {:?}, traffic {}, P(late) ≤ {}",
-        p.track.meta.name, rs.train.driver, scenario.name, r.epsilon
+        "robust {} plan on {}: driver {:?}, traffic {}, P(late) ≤ {}",
+        method.to_uppercase(),
+        p.track.meta.name,
+        rs.train.driver,
+        scenario.name,
+        r.epsilon
     )?;
     writeln!(
         out,
-        "  margin δ*             {:>8.2} s  ({} DP solves)",
-        plan.margin_s, plan.solves
+        "  margin δ*             {:>8.2} s  ({} {} runs)",
+        plan.margin_s,
+        plan.solves,
+        method.to_uppercase()
     )?;
     writeln!(
         out,

@@ -42,22 +42,43 @@ pub struct RobustSettings {
 pub struct RobustPlan {
     /// The margin δ* [s].
     pub margin_s: f64,
-    /// The plan (the DP optimum for T − δ*).
+    /// The plan (the optimiser's plan for T − δ*).
     pub strategy: Strategy,
     /// Its training report.
     pub train: McReport,
     /// Its report on fresh scenarios, and the nominal optimum's (δ = 0) on the same ones.
     pub eval: McReport,
     pub nominal_eval: McReport,
-    /// DP solves made.
+    /// Optimiser runs made (DP solves or GA runs).
     pub solves: usize,
 }
 
-/// The robust plan of `track` (see the module docs).
+/// The robust DP plan of `track` (see the module docs).
 pub fn robust_dp_plan(
     car: &SemCar,
     track: &Track,
     dp: &DpSettings,
+    scenario: &Scenario,
+    rs: &RobustSettings,
+) -> Result<RobustPlan> {
+    let mut plan_for = |time_limit_s: f64| -> Result<Strategy> {
+        let settings = DpSettings {
+            time_limit_s: Some(time_limit_s),
+            ..dp.clone()
+        };
+        Ok(optimize_run(car, track, &settings, &mut |_| {})?.strategy)
+    };
+    robust_plan(car, track, &mut plan_for, "robust-dp", scenario, rs)
+}
+
+/// The robust plan of any optimiser (see the module docs, with plan_DP replaced by
+/// `plan_for`): `plan_for(T)` returns the optimiser's plan for the time limit T, and the
+/// margin is bisected over T = T_limit − δ. The GA's robust plan is this with a GA run per δ.
+pub fn robust_plan(
+    car: &SemCar,
+    track: &Track,
+    plan_for: &mut dyn FnMut(f64) -> Result<Strategy>,
+    name: &str,
     scenario: &Scenario,
     rs: &RobustSettings,
 ) -> Result<RobustPlan> {
@@ -77,15 +98,11 @@ pub fn robust_dp_plan(
     }
     let mut solves = 0;
     let mut solve = |margin_s: f64| -> Result<(Strategy, McReport)> {
-        let settings = DpSettings {
-            time_limit_s: Some(t_lim - margin_s),
-            ..dp.clone()
-        };
-        let r = optimize_run(car, track, &settings, &mut |_| {})?;
+        let strategy = plan_for(t_lim - margin_s)?;
         solves += 1;
-        let plan = r.strategy.plan();
+        let plan = strategy.plan();
         let (_, rep) = monte_carlo(car, track, &Controller::Plan(&plan), scenario, &rs.train)?;
-        Ok((r.strategy, rep))
+        Ok((strategy, rep))
     };
     let zero = solve(0.0)?;
     let mut best = if zero.1.p_late <= rs.epsilon {
@@ -110,7 +127,7 @@ pub fn robust_dp_plan(
         }
         hi
     };
-    best.1 .0.name = format!("robust-dp-margin-{:.1}s", best.0);
+    best.1 .0.name = format!("{name}-margin-{:.1}s", best.0);
     let (_, eval) = monte_carlo(
         car,
         track,
