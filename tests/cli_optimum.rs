@@ -165,3 +165,46 @@ fn the_dp_refuses_the_genetic_algorithms_flags() {
         String::from_utf8_lossy(&out.stderr).contains("`optimize bound` does not take --resume")
     );
 }
+
+/// The GA's table says so too when the one-lap reference cannot drive the race.
+#[test]
+fn the_ga_claims_no_improvement_over_an_infeasible_reference() {
+    let dir = tempfile::tempdir().unwrap();
+    let s = json(
+        &ecotwin(dir.path())
+            .args([
+                "optimize",
+                "ga",
+                "--laps",
+                "2",
+                "--population",
+                "8",
+                "--generations",
+                "1",
+                "--json",
+                "--quiet",
+            ])
+            .output()
+            .unwrap(),
+    );
+    assert_eq!(s["reference_feasible"], false, "{s}");
+    let out = ecotwin(dir.path())
+        .args([
+            "optimize",
+            "ga",
+            "--laps",
+            "2",
+            "--population",
+            "8",
+            "--generations",
+            "1",
+            "--quiet",
+        ])
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        text.contains("the reference is infeasible on this run"),
+        "{text}"
+    );
+}

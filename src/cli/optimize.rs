@@ -189,6 +189,9 @@ pub struct OptimizeSummary {
     pub improvement_pct: f64,
     /// Energy saved against the reference, (1 − E/E_ref)·100.
     pub energy_saving_pct: f64,
+    /// Whether the reference run is feasible (on a race it usually is not: no improvement
+    /// is then claimed).
+    pub reference_feasible: bool,
     pub feasible: bool,
     pub violations: Vec<String>,
     pub max_battery_current_a: f64,
@@ -545,6 +548,7 @@ fn make_summary(
         reference_km_per_kwh: reference.km_per_kwh,
         improvement_pct: 100.0 * (sum.km_per_kwh / reference.km_per_kwh - 1.0),
         energy_saving_pct: 100.0 * (1.0 - sum.energy_j / reference.energy_j),
+        reference_feasible: reference.feasible,
         feasible: sum.feasible,
         violations: sum.violations.clone(),
         max_battery_current_a: sum.max_battery_current_a,
@@ -574,39 +578,24 @@ fn print_table(s: &OptimizeSummary, out: &mut dyn Write) -> Result<()> {
         "GA on {} with {} ({}-indexed pulses)",
         s.track, s.vehicle, s.index
     )?;
-    writeln!(out, "                      reference        best")?;
-    writeln!(
+    super::optimum::print_head(
         out,
-        "  energy [J]        {:>11.1} {:>11.1}",
-        s.reference_energy_j, s.energy_j
+        &super::optimum::Head {
+            column: "best",
+            reference_energy_j: s.reference_energy_j,
+            energy_j: s.energy_j,
+            reference_km_per_kwh: s.reference_km_per_kwh,
+            km_per_kwh: s.km_per_kwh,
+            improvement_pct: s.improvement_pct,
+            reference_feasible: s.reference_feasible,
+            max_battery_current_a: s.max_battery_current_a,
+            current_limit_a: s.current_limit_a,
+            time_label: "lap time [s]",
+            time_s: s.time_s,
+            time_limit_s: s.time_limit_s,
+        },
     )?;
-    writeln!(
-        out,
-        "  km/kWh            {:>11.1} {:>11.1}   ({:+.1} %)",
-        s.reference_km_per_kwh, s.km_per_kwh, s.improvement_pct
-    )?;
-    writeln!(
-        out,
-        "  battery current [A]             {:>11.2}   (limit {:.1}, mean over the pulse window)",
-        s.max_battery_current_a, s.current_limit_a
-    )?;
-    let limit = s
-        .time_limit_s
-        .map(|t| format!("   (limit {t:.1})"))
-        .unwrap_or_default();
-    writeln!(
-        out,
-        "  lap time [s]                    {:>11.1}{limit}",
-        s.time_s
-    )?;
-    writeln!(
-        out,
-        "  feasible                        {:>11}",
-        if s.feasible { "yes" } else { "no" }
-    )?;
-    for v in &s.violations {
-        writeln!(out, "    violation: {v}")?;
-    }
+    super::optimum::print_feasible(out, s.feasible, &s.violations)?;
     writeln!(
         out,
         "  {} evaluations, {} generations, {:.2} s on {} threads ({})",

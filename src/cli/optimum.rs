@@ -607,50 +607,92 @@ pub fn print_plan(s: &PlanSummary, out: &mut dyn Write) -> Result<()> {
         s.vehicle,
         laps_text(s.laps)
     )?;
-    writeln!(out, "                      reference        plan")?;
-    writeln!(
+    print_head(
         out,
-        "  energy [J]        {:>11.1} {:>11.1}",
-        s.reference_energy_j, s.energy_j
-    )?;
-    let versus = if s.reference_feasible {
-        format!("({:+.1} %)", s.improvement_pct)
-    } else {
-        "(the reference is infeasible on this run: no improvement is claimed)".to_string()
-    };
-    writeln!(
-        out,
-        "  km/kWh            {:>11.1} {:>11.1}   {versus}",
-        s.reference_km_per_kwh, s.km_per_kwh
-    )?;
-    writeln!(
-        out,
-        "  battery current [A]             {:>11.2}   (limit {:.1}, mean over the pulse window)",
-        s.max_battery_current_a, s.current_limit_a
-    )?;
-    let limit = s
-        .time_limit_s
-        .map(|t| format!("   (limit {t:.1})"))
-        .unwrap_or_default();
-    writeln!(
-        out,
-        "  run time [s]                    {:>11.1}{limit}",
-        s.time_s
+        &Head {
+            column: "plan",
+            reference_energy_j: s.reference_energy_j,
+            energy_j: s.energy_j,
+            reference_km_per_kwh: s.reference_km_per_kwh,
+            km_per_kwh: s.km_per_kwh,
+            improvement_pct: s.improvement_pct,
+            reference_feasible: s.reference_feasible,
+            max_battery_current_a: s.max_battery_current_a,
+            current_limit_a: s.current_limit_a,
+            time_label: "run time [s]",
+            time_s: s.time_s,
+            time_limit_s: s.time_limit_s,
+        },
     )?;
     writeln!(out, "  pulses                          {:>11}", s.pulses)?;
     if s.lap_energy_j.len() > 1 {
         let laps: Vec<String> = s.lap_energy_j.iter().map(|e| format!("{e:.0}")).collect();
         writeln!(out, "  energy per lap [J]   {}", laps.join(" "))?;
     }
+    print_feasible(out, s.feasible, &s.violations)?;
+    writeln!(out, "  wall time {:.2} s", s.wall_s)?;
+    Ok(())
+}
+
+/// The rows every optimiser's table starts with: the plan against the reference.
+pub struct Head<'a> {
+    /// Heading of the plan's column (`plan`, `best`).
+    pub column: &'a str,
+    pub reference_energy_j: f64,
+    pub energy_j: f64,
+    pub reference_km_per_kwh: f64,
+    pub km_per_kwh: f64,
+    pub improvement_pct: f64,
+    pub reference_feasible: bool,
+    pub max_battery_current_a: f64,
+    pub current_limit_a: f64,
+    pub time_label: &'a str,
+    pub time_s: f64,
+    pub time_limit_s: Option<f64>,
+}
+
+/// Energy, km/kWh (an improvement only over a feasible reference), the judged battery
+/// current and the time, as every optimiser's table prints them.
+pub fn print_head(out: &mut dyn Write, h: &Head) -> Result<()> {
+    writeln!(out, "                      reference {:>11}", h.column)?;
+    writeln!(
+        out,
+        "  energy [J]        {:>11.1} {:>11.1}",
+        h.reference_energy_j, h.energy_j
+    )?;
+    let versus = if h.reference_feasible {
+        format!("({:+.1} %)", h.improvement_pct)
+    } else {
+        "(the reference is infeasible on this run: no improvement is claimed)".to_string()
+    };
+    writeln!(
+        out,
+        "  km/kWh            {:>11.1} {:>11.1}   {versus}",
+        h.reference_km_per_kwh, h.km_per_kwh
+    )?;
+    writeln!(
+        out,
+        "  battery current [A]             {:>11.2}   (limit {:.1}, mean over the pulse window)",
+        h.max_battery_current_a, h.current_limit_a
+    )?;
+    let limit = h
+        .time_limit_s
+        .map(|t| format!("   (limit {t:.1})"))
+        .unwrap_or_default();
+    writeln!(out, "  {:<32}{:>11.1}{limit}", h.time_label, h.time_s)?;
+    Ok(())
+}
+
+/// The feasibility row and one line per violation.
+pub fn print_feasible(out: &mut dyn Write, feasible: bool, violations: &[String]) -> Result<()> {
     writeln!(
         out,
         "  feasible                        {:>11}",
-        if s.feasible { "yes" } else { "no" }
+        if feasible { "yes" } else { "no" }
     )?;
-    for v in &s.violations {
+    for v in violations {
         writeln!(out, "    violation: {v}")?;
     }
-    writeln!(out, "  wall time {:.2} s", s.wall_s)?;
     Ok(())
 }
 

@@ -103,22 +103,7 @@ pub struct BusObjectives {
 impl BusObjectives {
     /// `problem` with `objectives` (two or three, no repeat).
     pub fn new(problem: BusPolicyProblem, objectives: Vec<BusObjective>) -> Result<Self> {
-        if !(2..=3).contains(&objectives.len()) {
-            return Err(Error::Optimizer(format!(
-                "{} objectives: expected two or three",
-                objectives.len()
-            )));
-        }
-        if let Some(o) = objectives
-            .iter()
-            .enumerate()
-            .find_map(|(i, o)| objectives[..i].contains(o).then_some(o))
-        {
-            return Err(Error::Optimizer(format!(
-                "objective `{}` is given twice",
-                o.key()
-            )));
-        }
+        crate::optimize::problem::check_objectives(&objectives, |o| o.key())?;
         Ok(BusObjectives {
             problem,
             objectives,

@@ -111,22 +111,7 @@ impl LapObjectives {
         current_limit_a: Option<f64>,
     ) -> Result<Self> {
         encoding.validate()?;
-        if !(2..=3).contains(&objectives.len()) {
-            return Err(Error::Optimizer(format!(
-                "{} objectives: expected two or three",
-                objectives.len()
-            )));
-        }
-        if let Some(o) = objectives
-            .iter()
-            .enumerate()
-            .find_map(|(i, o)| objectives[..i].contains(o).then_some(o))
-        {
-            return Err(Error::Optimizer(format!(
-                "objective `{}` is given twice",
-                o.key()
-            )));
-        }
+        crate::optimize::problem::check_objectives(&objectives, |o| o.key())?;
         if track.time_limit_s().is_none() {
             return Err(Error::Optimizer(format!(
                 "track `{}` has no time limit (time_limit_s or min_average_speed_kmh): the lap-time rule is a constraint",

@@ -577,6 +577,28 @@ impl MoEvaluation {
     }
 }
 
+/// Two or three objectives, none repeated (the rule of every `pareto` problem); the errors
+/// name the objective by its `--objectives` key.
+pub fn check_objectives<T: PartialEq>(objectives: &[T], key: fn(&T) -> &'static str) -> Result<()> {
+    if !(2..=3).contains(&objectives.len()) {
+        return Err(Error::Optimizer(format!(
+            "{} objectives: expected two or three",
+            objectives.len()
+        )));
+    }
+    if let Some(o) = objectives
+        .iter()
+        .enumerate()
+        .find_map(|(i, o)| objectives[..i].contains(o).then_some(o))
+    {
+        return Err(Error::Optimizer(format!(
+            "objective `{}` is given twice",
+            key(o)
+        )));
+    }
+    Ok(())
+}
+
 /// A multi-objective problem: a point of [`space`](Self::space) to objective values (all
 /// minimised) and a constraint violation. Must be a pure function of the genes (the same
 /// genes always give the same evaluation), which determinism and resume rely on, and `Sync`
