@@ -22,6 +22,77 @@ pub struct NumericCsv {
     pub lines: Vec<usize>,
 }
 
+/// A cursor over the lines of a text, for one pass over its bytes.
+struct Rows<'a> {
+    text: &'a str,
+    /// Byte offset of the next line.
+    start: usize,
+    /// 1-based number of the line at `start`, less one.
+    line_no: usize,
+}
+
+impl<'a> Rows<'a> {
+    fn new(text: &'a str) -> Self {
+        Rows {
+            text,
+            start: 0,
+            line_no: 0,
+        }
+    }
+
+    /// The end of the line that holds offset `from`: the offset of its `\n`, or the text's end.
+    fn line_end(&self, from: usize) -> usize {
+        let bytes = self.text.as_bytes();
+        let from = from.min(bytes.len());
+        memchr::memchr(b'\n', &bytes[from..]).map_or(bytes.len(), |e| from + e)
+    }
+
+    /// Moves to the next line that holds data or the header — blank lines and `#` comments
+    /// are skipped — and returns its (1-based number, byte offset). The caller reads the line
+    /// and then calls [`Rows::done`] with its end. Lines are cut at ASCII bytes, so every
+    /// slice of the text is valid UTF-8.
+    fn next_start(&mut self) -> Option<(usize, usize)> {
+        let bytes = self.text.as_bytes();
+        while self.start < bytes.len() {
+            let start = self.start;
+            self.line_no += 1;
+            // the first byte that is not a blank of `char::is_whitespace` (the ASCII blanks,
+            // \r and the vertical tab), or the newline
+            let first = bytes[start..]
+                .iter()
+                .find(|&&b| b == b'\n' || !(b.is_ascii_whitespace() || b == 0x0B));
+            let data = match first {
+                None | Some(b'\n' | b'#') => false,
+                // a non-ASCII first byte may be Unicode whitespace: decide on the characters
+                Some(&b) if b >= 0x80 => {
+                    let t = self.text[start..self.line_end(start)].trim_start();
+                    !(t.is_empty() || t.starts_with('#'))
+                }
+                Some(_) => true,
+            };
+            if data {
+                return Some((self.line_no, start));
+            }
+            self.done(self.line_end(start));
+        }
+        None
+    }
+
+    /// Marks the current line read, up to its end `end` (from [`Rows::line_end`]).
+    fn done(&mut self, end: usize) {
+        self.start = end + 1;
+    }
+
+    /// The next data or header line, as (1-based number, content without a trailing `\r`).
+    fn next_line(&mut self) -> Option<(usize, &'a str)> {
+        let (line_no, start) = self.next_start()?;
+        let end = self.line_end(start);
+        self.done(end);
+        let line = &self.text[start..end];
+        Some((line_no, line.strip_suffix('\r').unwrap_or(line)))
+    }
+}
+
 fn unquote(cell: &str) -> &str {
     cell.trim().trim_matches('"')
 }
@@ -36,6 +107,18 @@ fn unquote_bytes(mut c: &[u8]) -> &[u8] {
         c = rest;
     }
     c
+}
+
+/// The finite number in a (trimmed, unquoted) cell, or what is wrong with it.
+#[inline]
+fn number_cell(cell: &[u8]) -> std::result::Result<f64, String> {
+    let shown = || String::from_utf8_lossy(cell);
+    match parse_f64(cell) {
+        Some(v) if v.is_finite() => Ok(v),
+        Some(_) => Err(format!("`{}` is not a finite number", shown())),
+        None if cell.is_empty() => Err("empty cell, expected a number".into()),
+        None => Err(format!("`{}` is not a number", shown())),
+    }
 }
 
 /// Powers of ten that are exact in f64.
@@ -99,15 +182,8 @@ impl NumericCsv {
         optional: &[&str],
         expected: &str,
     ) -> Result<Self> {
-        let mut rows = text
-            .split('\n')
-            .enumerate()
-            .map(|(i, l)| (i + 1, l.strip_suffix('\r').unwrap_or(l)))
-            .filter(|(_, l)| {
-                let t = l.trim_start();
-                !t.is_empty() && !t.starts_with('#')
-            });
-        let Some((header_no, header_line)) = rows.next() else {
+        let mut rows = Rows::new(text);
+        let Some((header_no, header_line)) = rows.next_line() else {
             return Err(Error::EmptyFile {
                 path: path.into(),
                 expected: expected.into(),
@@ -156,8 +232,16 @@ impl NumericCsv {
                 message: format!("delimiter {delimiter:?}: expected an ASCII character"),
             });
         };
-        let mut lines = Vec::new();
-        for (line_no, line) in rows {
+        // one allocation per column: at most one row per newline
+        let capacity = (memchr::memchr_iter(b'\n', text.as_bytes()).count() + 1).min(MAX_ROWS);
+        for (_, values) in &mut columns {
+            values.reserve_exact(capacity);
+        }
+        let mut lines = Vec::with_capacity(capacity);
+        let bytes = text.as_bytes();
+        // cells past the last wanted one are not split
+        let n_cells = last_wanted.map_or(0, |l| l + 1);
+        while let Some((line_no, start)) = rows.next_start() {
             if lines.len() == MAX_ROWS {
                 return Err(Error::TooLarge {
                     context: format!("{}:{line_no}", path.display()),
@@ -167,46 +251,39 @@ impl NumericCsv {
                     hint: "split the file".into(),
                 });
             }
-            let bytes = line.as_bytes();
-            let mut pos = 0usize;
-            let mut filled = 0;
-            if let Some(last) = last_wanted {
-                for (idx, slot) in slot_of[..=last].iter().enumerate() {
-                    // the cell from `pos` to the next delimiter (empty past the row's end)
-                    let end = if pos <= bytes.len() {
-                        bytes[pos..]
-                            .iter()
-                            .position(|&b| b == delim)
-                            .map_or(bytes.len(), |e| pos + e)
-                    } else {
-                        pos
-                    };
-                    let cell = bytes.get(pos..end).unwrap_or_default();
-                    pos = end + 1;
-                    let Some(slot) = *slot else { continue };
-                    let cell = unquote_bytes(cell);
-                    let bad = |message: String| Error::BadValue {
-                        path: path.into(),
-                        line: line_no,
-                        column: headers[idx].clone(),
-                        message,
-                    };
-                    let shown = || String::from_utf8_lossy(cell);
-                    let value = parse_f64(cell).ok_or_else(|| {
-                        bad(if cell.is_empty() {
-                            "empty cell, expected a number".into()
-                        } else {
-                            format!("`{}` is not a number", shown())
-                        })
-                    })?;
-                    if !value.is_finite() {
-                        return Err(bad(format!("`{}` is not a finite number", shown())));
-                    }
-                    columns[slot].1.push(value);
-                    filled += 1;
+            let bad = |idx: usize, message: String| Error::BadValue {
+                path: path.into(),
+                line: line_no,
+                column: headers[idx].clone(),
+                message,
+            };
+            // one pass over the row: each wanted cell is parsed where its delimiter is found
+            let (mut col, mut cell_start, mut j) = (0usize, start, start);
+            while col < n_cells {
+                // the text's end acts as a newline
+                let c = bytes.get(j).copied().unwrap_or(b'\n');
+                if c != delim && c != b'\n' {
+                    j += 1;
+                    continue;
                 }
+                if let Some(slot) = slot_of[col] {
+                    let cell = unquote_bytes(&bytes[cell_start..j]);
+                    columns[slot]
+                        .1
+                        .push(number_cell(cell).map_err(|m| bad(col, m))?);
+                }
+                col += 1;
+                cell_start = j + 1;
+                if c == b'\n' {
+                    break;
+                }
+                j += 1;
             }
-            debug_assert_eq!(filled, columns.len());
+            // a wanted cell past the row's end is empty
+            if let Some(idx) = (col..n_cells).find(|&i| slot_of[i].is_some()) {
+                return Err(bad(idx, "empty cell, expected a number".into()));
+            }
+            rows.done(rows.line_end(j));
             lines.push(line_no);
         }
         if lines.is_empty() {
@@ -377,6 +454,17 @@ mod tests {
         for bad in ["", "-", ".", "1.2.3", "1,5", "abc", "--1"] {
             assert_eq!(parse_f64(bad.as_bytes()), bad.parse().ok(), "{bad}");
         }
+    }
+
+    #[test]
+    fn rows_keep_line_numbers_and_cells_past_the_end_are_empty() {
+        let c = parse("a,b\r\n\r\n  # c\n1,2\r\n3\n\x0b\n5,6")
+            .unwrap_err()
+            .to_string();
+        assert_eq!(c, "t.csv:5: column `b`: empty cell, expected a number");
+        let c = parse("a,b\r\n\r\n  # c\n1,2\r\n\x0b\n\u{a0}# nbsp\n5,6,7").unwrap();
+        assert_eq!(c.column("b").unwrap(), &[2.0, 6.0]);
+        assert_eq!(c.lines, vec![4, 7]);
     }
 
     #[test]
