@@ -133,37 +133,34 @@ const POW10: [f64; 23] = [
 /// the standard library's parser, so the result is always the correctly rounded value.
 #[inline]
 pub fn parse_f64(cell: &[u8]) -> Option<f64> {
-    let (neg, digits) = match cell {
+    let (neg, body) = match cell {
         [b'-', rest @ ..] => (true, rest),
         [b'+', rest @ ..] => (false, rest),
         _ => (false, cell),
     };
-    let mut mantissa: u64 = 0;
-    let mut n_digits = 0usize;
-    let mut frac_digits = 0usize;
-    let mut seen_point = false;
-    let mut fast = !digits.is_empty();
-    for &b in digits {
-        match b {
-            b'0'..=b'9' => {
-                mantissa = mantissa * 10 + u64::from(b - b'0');
-                n_digits += 1;
-                frac_digits += usize::from(seen_point);
-            }
-            b'.' if !seen_point => seen_point = true,
-            _ => {
-                fast = false;
+    // a plain decimal has at most 15 digits and one point: at most 16 bytes, so the mantissa
+    // (< 10^16) cannot overflow while it is read
+    if body.len() <= 16 {
+        let mut mantissa: u64 = 0;
+        let mut point = None;
+        let mut plain = true;
+        for (i, &b) in body.iter().enumerate() {
+            let digit = b.wrapping_sub(b'0');
+            if digit < 10 {
+                mantissa = mantissa * 10 + u64::from(digit);
+            } else if b == b'.' && point.is_none() {
+                point = Some(i);
+            } else {
+                plain = false;
                 break;
             }
         }
-        if n_digits > 15 {
-            fast = false;
-            break;
+        let n_digits = body.len() - usize::from(point.is_some());
+        if plain && (1..=15).contains(&n_digits) {
+            let frac_digits = point.map_or(0, |p| body.len() - 1 - p);
+            let v = mantissa as f64 / POW10[frac_digits];
+            return Some(if neg { -v } else { v });
         }
-    }
-    if fast && n_digits > 0 {
-        let v = mantissa as f64 / POW10[frac_digits];
-        return Some(if neg { -v } else { v });
     }
     std::str::from_utf8(cell).ok()?.parse().ok()
 }
@@ -441,6 +438,14 @@ mod tests {
             "0000001.25",
             "3.14159265358979",
             "1.7976931348623157e308",
+            "123456789012345.",
+            ".123456789012345",
+            "1234567.89012345",
+            "12345678.901234567",
+            "-.5",
+            "+.",
+            "00",
+            "9.99999999999999",
         ];
         for c in cases {
             let std: Option<f64> = c.parse().ok();
@@ -450,6 +455,29 @@ mod tests {
                 std.map(f64::to_bits),
                 "{c}: {fast:?} vs {std:?}"
             );
+        }
+        // random plain decimals of 1-20 characters, around the fast path's 15-digit edge
+        let mut state: u64 = 0x9E37_79B9_7F4A_7C15;
+        let mut next = |m: u64| {
+            state = state
+                .wrapping_mul(6_364_136_223_846_793_005)
+                .wrapping_add(1_442_695_040_888_963_407);
+            (state >> 33) % m
+        };
+        for _ in 0..20_000 {
+            let len = 1 + next(20) as usize;
+            let mut c: String = (0..len)
+                .map(|_| char::from(b'0' + next(10) as u8))
+                .collect();
+            if next(3) > 0 {
+                c.insert(next(len as u64 + 1) as usize, '.');
+            }
+            if next(4) == 0 {
+                c.insert(0, '-');
+            }
+            let std: Option<f64> = c.parse().ok();
+            let fast = parse_f64(c.as_bytes());
+            assert_eq!(fast.map(f64::to_bits), std.map(f64::to_bits), "{c}");
         }
         for bad in ["", "-", ".", "1.2.3", "1,5", "abc", "--1"] {
             assert_eq!(parse_f64(bad.as_bytes()), bad.parse().ok(), "{bad}");
