@@ -42,8 +42,8 @@ pub struct Interval {
     pub ds_m: f64,
     /// Elevation gained [m].
     pub dh_m: f64,
-    /// Direction of travel, compass [rad] (0 = north, π/2 = east).
-    pub heading_rad: f64,
+    /// Direction of travel ([`Heading`]: the unit vector of a compass heading).
+    pub heading: Heading,
     /// Path curvature [1/m].
     pub curvature_1pm: f64,
     /// Ambient temperature [°C].
@@ -68,7 +68,7 @@ impl Default for Interval {
             accel_mps2: 0.0,
             ds_m: 0.0,
             dh_m: 0.0,
-            heading_rad: 0.0,
+            heading: Heading::default(),
             curvature_1pm: 0.0,
             ambient_c: 20.0,
             mass_kg: 0.0,
@@ -76,6 +76,39 @@ impl Default for Interval {
             battery_temp_c: 20.0,
             trip_time_s: 0.0,
         }
+    }
+}
+
+/// The direction of travel as a unit vector, (east, north) = (sin ψ, cos ψ) for a compass
+/// heading ψ (0 = north, π/2 = east). Kept as a vector, computed once when an interval is
+/// made, so that a component along another direction θ, cos(ψ − θ) = cos ψ·cos θ + sin ψ·sin θ
+/// ([`Heading::cos_to`]), costs no trigonometry per interval.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Heading {
+    /// sin ψ [-].
+    pub east: f64,
+    /// cos ψ [-].
+    pub north: f64,
+}
+
+impl Default for Heading {
+    /// North.
+    fn default() -> Self {
+        Heading::compass_rad(0.0)
+    }
+}
+
+impl Heading {
+    /// The heading of compass angle `psi_rad` [rad].
+    pub fn compass_rad(psi_rad: f64) -> Heading {
+        let (east, north) = psi_rad.sin_cos();
+        Heading { east, north }
+    }
+
+    /// cos(ψ − θ) for the direction θ given as `(sin θ, cos θ)`.
+    #[inline]
+    pub fn cos_to(&self, (sin_theta, cos_theta): (f64, f64)) -> f64 {
+        self.north * cos_theta + self.east * sin_theta
     }
 }
 
@@ -171,6 +204,17 @@ pub fn fold(set: &EffectSet, iv: &Interval, nominal: &Nominal) -> Adjust {
         e.apply(p, iv, nominal, &mut adj);
     }
     adj
+}
+
+/// [`fold`] for every interval of `ivs`: `adjs[k]` becomes the fold for `ivs[k]` (the same
+/// operations in the same order), each effect's [`Effect::apply_all`] called once for the
+/// batch rather than once per interval.
+#[inline]
+pub fn fold_all(set: &EffectSet, ivs: &[Interval], nominal: &Nominal, adjs: &mut [Adjust]) {
+    adjs.fill(Adjust::default());
+    for (e, p) in set {
+        e.apply_all(p, ivs, nominal, adjs);
+    }
 }
 
 /// One parameter of an effect.
@@ -291,6 +335,15 @@ pub trait Effect: Sync + Send {
     }
     /// Adds the effect with parameters `p` to `adj` for one interval.
     fn apply(&self, p: &[f64], iv: &Interval, nominal: &Nominal, adj: &mut Adjust);
+    /// [`apply`](Effect::apply) for every interval of `ivs`, to `adjs[k]` for `ivs[k]`. An
+    /// effect with work that depends on its parameters only (the wind's sin and cos of its
+    /// direction) overrides it to do that work once per batch, through the same equation.
+    #[inline]
+    fn apply_all(&self, p: &[f64], ivs: &[Interval], nominal: &Nominal, adjs: &mut [Adjust]) {
+        for (iv, adj) in ivs.iter().zip(adjs) {
+            self.apply(p, iv, nominal, adj);
+        }
+    }
     /// A sentence that explains a fit in words, e.g. "wind of about 4 m/s from the south-west".
     fn explain(&self, p: &[f64], sd: &[f64], nominal: &Nominal) -> String;
     /// The kinds of vehicle the effect applies to (default: the simple EV only).

@@ -3,8 +3,26 @@
 //! the wind blows **from**:
 //!
 //! ΔF = ½·ρ·C_dA·[(v + v_h)·|v + v_h| − v²] [N].
+//!
+//! cos(ψ − θ_w) = cos ψ·cos θ_w + sin ψ·sin θ_w, with the interval's heading kept as a unit
+//! vector ([`super::Heading`]) and sin θ_w, cos θ_w taken once per batch of intervals
+//! ([`Effect::apply_all`]): a fit evaluates the wind on every interval for every trial of
+//! its direction.
 
 use super::{Adjust, Effect, Interval, ModelKind, Nominal, Param};
+
+/// ΔF of the wind [N] for `speed_mps` from the direction of `(sin θ_w, cos θ_w)`, on one
+/// interval (the module's equation).
+#[inline]
+fn extra_drag_n(speed_mps: f64, from: (f64, f64), iv: &Interval, n: &Nominal) -> f64 {
+    let v = iv.speed_mps;
+    if v <= 0.0 {
+        return 0.0;
+    }
+    let head = speed_mps * iv.heading.cos_to(from);
+    let air = v + head;
+    0.5 * n.air_density_kg_m3 * n.cda_m2 * (air * air.abs() - v * v)
+}
 
 /// Steady wind of a speed and a direction.
 pub struct Wind;
@@ -29,13 +47,13 @@ impl Effect for Wind {
         true
     }
     fn apply(&self, p: &[f64], iv: &Interval, n: &Nominal, adj: &mut Adjust) {
-        let v = iv.speed_mps;
-        if v <= 0.0 {
-            return;
+        adj.force_n += extra_drag_n(p[0], p[1].to_radians().sin_cos(), iv, n);
+    }
+    fn apply_all(&self, p: &[f64], ivs: &[Interval], n: &Nominal, adjs: &mut [Adjust]) {
+        let from = p[1].to_radians().sin_cos();
+        for (iv, adj) in ivs.iter().zip(adjs) {
+            adj.force_n += extra_drag_n(p[0], from, iv, n);
         }
-        let head = p[0] * (iv.heading_rad - p[1].to_radians()).cos();
-        let air = v + head;
-        adj.force_n += 0.5 * n.air_density_kg_m3 * n.cda_m2 * (air * air.abs() - v * v);
     }
     fn explain(&self, p: &[f64], sd: &[f64], _n: &Nominal) -> String {
         let from = p[1].rem_euclid(360.0);

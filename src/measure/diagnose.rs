@@ -21,6 +21,7 @@
 
 use std::collections::BTreeMap;
 
+use rayon::prelude::*;
 use serde::Serialize;
 
 use crate::effects::{Channel, Effect, EffectList, Param, REGISTRY};
@@ -252,11 +253,8 @@ pub fn diagnose(model: &Model, trips: &[Trip], settings: &DiagnoseSettings) -> D
     let null_voltage = voltage_classes.profile(&v0);
     let null_windows_sse = sse(&energy_evidence(&null_model, trips, &wins).window_residuals_j());
     let baseline = mean_abs_trip_error(model, trips);
-    let mut out = Vec::new();
-    for &effect in REGISTRY.iter().filter(|e| e.applies_to(model.kind())) {
-        if own.iter().any(|(o, _)| o.name() == effect.name()) {
-            continue; // already in the model (and refitted with every other candidate)
-        }
+    // one candidate's fit and verdict (None when the data cannot fit it)
+    let judge = |effect: &'static dyn Effect| -> Option<Candidate> {
         let channel = effect.channel();
         let (classes, null) = match channel {
             Channel::Energy => (&energy_classes, null_energy),
@@ -266,7 +264,7 @@ pub fn diagnose(model: &Model, trips: &[Trip], settings: &DiagnoseSettings) -> D
         let spec = effect.params_for(&nom);
         let k = spec.len();
         if n <= k + 1 || (channel == Channel::Voltage && sse(&v0) <= 0.0) {
-            continue;
+            return None;
         }
         // a voltage effect is fitted alone: the energy effects do not change the voltage
         let refit_own = channel == Channel::Energy;
@@ -309,7 +307,7 @@ pub fn diagnose(model: &Model, trips: &[Trip], settings: &DiagnoseSettings) -> D
             Channel::Energy => mean_abs_trip_error(&with, trips),
             Channel::Voltage => baseline,
         };
-        out.push(Candidate {
+        Some(Candidate {
             name: effect.name().into(),
             channel,
             explained_fraction: explained,
@@ -329,8 +327,18 @@ pub fn diagnose(model: &Model, trips: &[Trip], settings: &DiagnoseSettings) -> D
             mean_abs_trip_error_pct: after,
             warnings,
             values: fit.params.clone(),
-        });
-    }
+        })
+    };
+    // every candidate is fitted on its own, so they are fitted in parallel; the list keeps
+    // the registry's order, and each fit is the same at any number of threads
+    let candidates: Vec<&'static dyn Effect> = REGISTRY
+        .iter()
+        .copied()
+        .filter(|e| e.applies_to(model.kind()))
+        // one already in the model is refitted with every other candidate
+        .filter(|e| !own.iter().any(|(o, _)| o.name() == e.name()))
+        .collect();
+    let mut out: Vec<Candidate> = candidates.par_iter().filter_map(|&e| judge(e)).collect();
     // rank by the information criterion, which weighs the fit against the parameters spent
     // ΔBIC is only comparable within a channel (the voltage channel has one residual per
     // sample, the energy channel one per window): energy effects first, as they are what

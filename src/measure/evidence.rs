@@ -160,8 +160,15 @@ pub fn energy_evidence(model: &Model, trips: &[Trip], bins: &[Bins]) -> EnergyEv
         let mut acc = vec![0.0; b.count];
         let mut dur = vec![0.0; b.count];
         let mut used = vec![false; b.count];
-        for ((iv, &bin), m) in trip.intervals.iter().zip(&b.of_interval).zip(meas) {
-            acc[bin] += m - model.interval_energy_j(iv);
+        let model_j = trip.model_j(model);
+        for (((iv, &bin), m), e) in trip
+            .intervals
+            .iter()
+            .zip(&b.of_interval)
+            .zip(meas)
+            .zip(model_j)
+        {
+            acc[bin] += m - e;
             dur[bin] += iv.dt_s;
             used[bin] = true;
         }

@@ -83,6 +83,8 @@ where
     let mut lambda = 1e-3;
     let mut iterations = 0;
     let mut jm = jacobian(&x, &r);
+    // whether `jm` is the Jacobian at `x` (then the uncertainty reuses it)
+    let mut jm_at_x = true;
     for it in 0..100 {
         iterations = it + 1;
         let jtj = jm.transpose() * &jm;
@@ -106,6 +108,7 @@ where
                 x = xn;
                 r = rn;
                 sse = sn;
+                jm_at_x = false;
                 lambda = (lambda / 3.0).max(1e-12);
                 improved = true;
                 if rel < 1e-12 {
@@ -119,8 +122,11 @@ where
             break;
         }
         jm = jacobian(&x, &r);
+        jm_at_x = true;
     }
-    let jm = jacobian(&x, &r);
+    if !jm_at_x {
+        jm = jacobian(&x, &r);
+    }
     let at_bound: Vec<bool> = (0..k)
         .map(|j| {
             (x[j] - lower[j]).abs() <= 1e-9 * (upper[j] - lower[j])

@@ -11,7 +11,7 @@
 //! and `optimize` read as it is.
 
 use crate::effects::{
-    fold, Adjust, Effect, EffectList, EffectSet, EffectSpec, Interval, ModelKind, Nominal,
+    fold, fold_all, Adjust, Effect, EffectList, EffectSet, EffectSpec, Interval, ModelKind, Nominal,
 };
 use crate::error::{Error, Result};
 use crate::vehicle::sem_car::PackPoint;
@@ -210,10 +210,35 @@ impl Model {
     /// Battery terminal energy of one interval [J].
     #[inline]
     pub fn interval_energy_j(&self, iv: &Interval) -> f64 {
-        let adj = self.adjust(iv);
+        self.energy_with_j(iv, &self.adjust(iv))
+    }
+
+    /// [`Model::interval_energy_j`] of every interval of `ivs` [J], the same numbers: the
+    /// effects are folded a batch of intervals at a time ([`fold_all`]), which is what a fit
+    /// that evaluates every interval for every parameter trial spends its time on.
+    pub fn interval_energies_j(&self, ivs: &[Interval]) -> Vec<f64> {
+        const BATCH: usize = 256;
+        let mut adjs = [Adjust::default(); BATCH];
+        let mut out = Vec::with_capacity(ivs.len());
+        for batch in ivs.chunks(BATCH) {
+            let adjs = &mut adjs[..batch.len()];
+            fold_all(&self.effects, batch, &self.nominal, adjs);
+            out.extend(
+                batch
+                    .iter()
+                    .zip(adjs.iter())
+                    .map(|(iv, a)| self.energy_with_j(iv, a)),
+            );
+        }
+        out
+    }
+
+    /// Battery terminal energy of one interval with the effects' changes `adj` [J].
+    #[inline]
+    fn energy_with_j(&self, iv: &Interval, adj: &Adjust) -> f64 {
         let p = match &self.vehicle {
-            ModelVehicle::SimpleEv(ev) => ev.interval_power(iv, &adj).powers.battery_w,
-            ModelVehicle::SemCar(car) => car.interval_power(iv, &adj, &self.pack).battery_w,
+            ModelVehicle::SimpleEv(ev) => ev.interval_power(iv, adj).powers.battery_w,
+            ModelVehicle::SemCar(car) => car.interval_power(iv, adj, &self.pack).battery_w,
         };
         p * iv.dt_s
     }

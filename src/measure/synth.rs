@@ -70,7 +70,7 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
-use crate::effects::{self, EffectSpec, Interval};
+use crate::effects::{self, EffectSpec, Heading, Interval};
 use crate::error::{check_non_negative, check_positive, check_range, Error, Result};
 use crate::measure::model::Model;
 use crate::measure::telemetry::{Channel, Telemetry};
@@ -970,7 +970,7 @@ fn synthesize_trip(
                 accel_mps2: accel,
                 ds_m: ds,
                 dh_m: route.elevation_m(s1) - route.elevation_m(s0),
-                heading_rad: psi,
+                heading: Heading::compass_rad(psi),
                 curvature_1pm: kappa,
                 ambient_c,
                 battery_temp_c: ambient_c,

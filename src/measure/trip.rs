@@ -17,7 +17,7 @@
 
 use serde::Serialize;
 
-use crate::effects::Interval;
+use crate::effects::{Heading, Interval};
 use crate::error::{Error, Result};
 use crate::measure::model::Model;
 use crate::measure::telemetry::Telemetry;
@@ -199,7 +199,7 @@ impl Trip {
                 tel.mass_kg.as_ref().map_or(mass.kg(), |m| mean(m, k)),
             );
             let dpsi = wrap_pi(heading[k + 1] - heading[k]);
-            iv.heading_rad = heading[k] + 0.5 * dpsi;
+            iv.heading = Heading::compass_rad(heading[k] + 0.5 * dpsi);
             iv.curvature_1pm = if iv.ds_m > 0.5 { dpsi / iv.ds_m } else { 0.0 };
             iv.ambient_c = tel.ambient_temp_c.as_ref().map_or(20.0, |t| mean(t, k));
             iv.battery_temp_c = battery_temp.map_or(iv.ambient_c, |t| mean(t, k));
@@ -276,10 +276,7 @@ impl Trip {
 
     /// Model energy of every interval [J].
     pub fn model_j(&self, model: &Model) -> Vec<f64> {
-        self.intervals
-            .iter()
-            .map(|iv| model.interval_energy_j(iv))
-            .collect()
+        model.interval_energies_j(&self.intervals)
     }
 
     /// Model terminal voltage of every interval at the measured current [V].
