@@ -88,25 +88,39 @@ pub fn windows(trip: &Trip, window_s: f64) -> Vec<std::ops::Range<usize>> {
 }
 
 /// The residual bins of one trip: the bin each interval belongs to, bin = REGIMES·window +
-/// regime.
+/// regime, and what of them does not depend on the model (their durations, which are not
+/// empty), worked out once for the many evaluations of a fit.
 #[derive(Debug, Clone)]
 pub struct Bins {
     pub of_interval: Vec<usize>,
     pub count: usize,
+    /// Duration of each bin [s].
+    pub duration_s: Vec<f64>,
+    /// The bins with at least one interval, in order.
+    pub non_empty: Vec<usize>,
 }
 
 /// Regime-split bins of a trip for windows of `window_s`.
 pub fn bins(trip: &Trip, window_s: f64) -> Bins {
     let mut of_interval = vec![0; trip.intervals.len()];
     let ranges = windows(trip, window_s);
+    let count = REGIMES * ranges.len();
+    let mut duration_s = vec![0.0; count];
+    let mut used = vec![false; count];
     for (w, range) in ranges.iter().enumerate() {
         for k in range.clone() {
-            of_interval[k] = REGIMES * w + Regime::of(&trip.intervals[k]) as usize;
+            let iv = &trip.intervals[k];
+            let bin = REGIMES * w + Regime::of(iv) as usize;
+            of_interval[k] = bin;
+            duration_s[bin] += iv.dt_s;
+            used[bin] = true;
         }
     }
     Bins {
         of_interval,
-        count: REGIMES * ranges.len(),
+        count,
+        duration_s,
+        non_empty: (0..count).filter(|&b| used[b]).collect(),
     }
 }
 
@@ -158,24 +172,13 @@ pub fn energy_evidence(model: &Model, trips: &[Trip], bins: &[Bins]) -> EnergyEv
             continue;
         };
         let mut acc = vec![0.0; b.count];
-        let mut dur = vec![0.0; b.count];
-        let mut used = vec![false; b.count];
-        let model_j = trip.model_j(model);
-        for (((iv, &bin), m), e) in trip
-            .intervals
-            .iter()
-            .zip(&b.of_interval)
-            .zip(meas)
-            .zip(model_j)
-        {
+        for ((&bin, m), e) in b.of_interval.iter().zip(meas).zip(trip.model_j(model)) {
             acc[bin] += m - e;
-            dur[bin] += iv.dt_s;
-            used[bin] = true;
         }
-        for bin in (0..b.count).filter(|&i| used[i]) {
+        for &bin in &b.non_empty {
             out.residual_j.push(acc[bin]);
             out.class.push(bin % REGIMES);
-            out.duration_s.push(dur[bin]);
+            out.duration_s.push(b.duration_s[bin]);
             out.window.push(first_window + bin / REGIMES);
         }
         first_window += b.count / REGIMES;
@@ -352,7 +355,7 @@ pub struct ClassedFit {
 /// point of the weighted fit is one of L, since ∂L/∂θ = Σ_c (n_c/S_c)·∂S_c/∂θ.
 pub fn fit_classed<F>(residuals: F, params: &[Param], classes: &Classes) -> ClassedFit
 where
-    F: Fn(&[f64]) -> Vec<f64>,
+    F: Fn(&[f64]) -> Vec<f64> + Sync,
 {
     let start: Vec<f64> = params.iter().map(|p| p.initial).collect();
     let mut var = classes.variances(&residuals(&start));

@@ -3,6 +3,7 @@
 //! Cov = s²·(JᵀJ)⁻¹ with s² = SSE/(n − k) (linearised; valid near the optimum).
 
 use nalgebra::{DMatrix, DVector};
+use rayon::prelude::*;
 
 /// Result of a fit.
 #[derive(Debug, Clone, PartialEq)]
@@ -154,7 +155,7 @@ where
 /// and the best of those fits is returned.
 pub fn fit_params<F>(residuals: F, params: &[crate::effects::Param]) -> FitResult
 where
-    F: Fn(&[f64]) -> Vec<f64>,
+    F: Fn(&[f64]) -> Vec<f64> + Sync,
 {
     let scale: Vec<f64> = params
         .iter()
@@ -180,23 +181,18 @@ where
             .map(|(p, &b)| if p.angle_deg { 45.0 * k as f64 } else { b })
             .collect()
     };
-    let first = least_squares(
-        scaled,
-        &to_u(&if has_angle { start(0) } else { base.clone() }),
-        &lower,
-        &upper,
-    );
     let best = if has_angle {
-        (1..8).fold(first, |best, k| {
-            let f = least_squares(scaled, &to_u(&start(k)), &lower, &upper);
-            if f.sse < best.sse {
-                f
-            } else {
-                best
-            }
-        })
+        // the starts are independent: fitted in parallel, the best taken in their order (the
+        // first of equal ones), the same at any number of threads
+        let fits: Vec<FitResult> = (0..8)
+            .into_par_iter()
+            .map(|k| least_squares(scaled, &to_u(&start(k)), &lower, &upper))
+            .collect();
+        fits.into_iter()
+            .reduce(|best, f| if f.sse < best.sse { f } else { best })
+            .expect("eight starts")
     } else {
-        first
+        least_squares(scaled, &to_u(&base), &lower, &upper)
     };
     FitResult {
         params: to_theta(&best.params),
