@@ -1,7 +1,8 @@
 //! The vehicle a measurement is judged against: a simple EV or a SEM car, with the effects
 //! its file lists (fitted earlier) and any candidate effects on top.
 //!
-//! Every modelled energy of the measurement code goes through [`Model::interval_energy_j`]:
+//! Every modelled energy of the measurement code goes through [`Model::interval_energy_j`]
+//! (or its batch form [`Model::interval_energies_j`], the same numbers for a whole trip):
 //! the effects are folded in one place ([`crate::effects::fold`]) and the interval goes
 //! through the vehicle's one power function, [`SimpleEv::interval_power`] or
 //! [`SemCar::interval_power`] (the same functions the backward simulation and `synth` call).
