@@ -1,7 +1,7 @@
 //! Criterion benchmark: `diagnose` on 4 synthetic trips of 1000 s at 1 Hz (target < 1 s), and
 //! the full `explain` loop (up to 4 steps: diagnose, add the top effect, calibrate, repeat) on
-//! the same trips (target < 2 s). The trips are made once by `synth` (hidden wind) and imported
-//! through the normal path.
+//! the same trips (target < 2 s), on all cores and on one thread. The trips are made once by
+//! `synth` (hidden wind) and imported through the normal path.
 
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
 use ecotwin::measure::corrections::{apply, Corrections};
@@ -35,17 +35,28 @@ fn bench(c: &mut Criterion) {
     g.bench_function("4_trips_1000_s_1_hz", |b| {
         b.iter(|| diagnose(black_box(&model), &trips, &DiagnoseSettings::default()))
     });
+    let run_explain = || {
+        explain(
+            black_box(&model),
+            &trips,
+            &[],
+            &DiagnoseSettings::default(),
+            4,
+        )
+        .expect("explain")
+    };
     g.bench_function("explain_4_steps_4_trips_1000_s_1_hz", |b| {
-        b.iter(|| {
-            explain(
-                black_box(&model),
-                &trips,
-                &[],
-                &DiagnoseSettings::default(),
-                4,
-            )
-            .expect("explain")
-        })
+        b.iter(run_explain)
+    });
+    // the same on one thread: the candidates and the starts of a fit run in parallel, so the
+    // ratio of the two is what the cores give (and the single-thread time what a busy
+    // machine gives)
+    let one = rayon::ThreadPoolBuilder::new()
+        .num_threads(1)
+        .build()
+        .expect("a pool of one thread");
+    g.bench_function("explain_4_steps_4_trips_1000_s_1_hz_1_thread", |b| {
+        b.iter(|| one.install(run_explain))
     });
     g.finish();
 }
