@@ -3,6 +3,7 @@
 //! Cov = s²·(JᵀJ)⁻¹ with s² = SSE/(n − k) (linearised; valid near the optimum).
 
 use nalgebra::{DMatrix, DVector};
+use rayon::prelude::*;
 
 /// Result of a fit.
 #[derive(Debug, Clone, PartialEq)]
@@ -83,6 +84,8 @@ where
     let mut lambda = 1e-3;
     let mut iterations = 0;
     let mut jm = jacobian(&x, &r);
+    // whether `jm` is the Jacobian at `x` (then the uncertainty reuses it)
+    let mut jm_at_x = true;
     for it in 0..100 {
         iterations = it + 1;
         let jtj = jm.transpose() * &jm;
@@ -106,6 +109,7 @@ where
                 x = xn;
                 r = rn;
                 sse = sn;
+                jm_at_x = false;
                 lambda = (lambda / 3.0).max(1e-12);
                 improved = true;
                 if rel < 1e-12 {
@@ -119,8 +123,11 @@ where
             break;
         }
         jm = jacobian(&x, &r);
+        jm_at_x = true;
     }
-    let jm = jacobian(&x, &r);
+    if !jm_at_x {
+        jm = jacobian(&x, &r);
+    }
     let at_bound: Vec<bool> = (0..k)
         .map(|j| {
             (x[j] - lower[j]).abs() <= 1e-9 * (upper[j] - lower[j])
@@ -148,7 +155,7 @@ where
 /// and the best of those fits is returned.
 pub fn fit_params<F>(residuals: F, params: &[crate::effects::Param]) -> FitResult
 where
-    F: Fn(&[f64]) -> Vec<f64>,
+    F: Fn(&[f64]) -> Vec<f64> + Sync,
 {
     let scale: Vec<f64> = params
         .iter()
@@ -174,23 +181,18 @@ where
             .map(|(p, &b)| if p.angle_deg { 45.0 * k as f64 } else { b })
             .collect()
     };
-    let first = least_squares(
-        scaled,
-        &to_u(&if has_angle { start(0) } else { base.clone() }),
-        &lower,
-        &upper,
-    );
     let best = if has_angle {
-        (1..8).fold(first, |best, k| {
-            let f = least_squares(scaled, &to_u(&start(k)), &lower, &upper);
-            if f.sse < best.sse {
-                f
-            } else {
-                best
-            }
-        })
+        // the starts are independent: fitted in parallel, the best taken in their order (the
+        // first of equal ones), the same at any number of threads
+        let fits: Vec<FitResult> = (0..8)
+            .into_par_iter()
+            .map(|k| least_squares(scaled, &to_u(&start(k)), &lower, &upper))
+            .collect();
+        fits.into_iter()
+            .reduce(|best, f| if f.sse < best.sse { f } else { best })
+            .expect("eight starts")
     } else {
-        first
+        least_squares(scaled, &to_u(&base), &lower, &upper)
     };
     FitResult {
         params: to_theta(&best.params),
