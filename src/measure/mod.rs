@@ -162,6 +162,7 @@ pub mod evidence;
 pub mod explain;
 pub mod fit;
 pub mod forward;
+pub mod laps;
 pub mod model;
 pub mod synth;
 pub mod trip;
