@@ -55,6 +55,8 @@ pub struct MeasureArgs {
     /// Write figures (SVG and PNG) into this directory.
     #[arg(long)]
     pub plot: Option<PathBuf>,
+    #[command(flatten)]
+    pub laps: super::laps::LapArgs,
 }
 
 #[derive(Debug, Args)]
@@ -80,7 +82,7 @@ pub struct CalibrateArgs {
     pub cv: Option<String>,
 }
 
-fn load_mapping(a: &MeasureArgs) -> Result<Option<Mapping>> {
+pub(super) fn load_mapping(a: &MeasureArgs) -> Result<Option<Mapping>> {
     Ok(match &a.mapping {
         None => None,
         Some(m) if Path::new(m).exists() || m.ends_with(".toml") => {
@@ -95,6 +97,34 @@ pub(super) struct Loaded {
     pub(super) trips: Vec<Trip>,
     pub(super) data_issues: Vec<String>,
     pub(super) corrections: Vec<String>,
+    /// The lap split of each log (when laps are reported) and the log of each trip.
+    pub(super) laps: Vec<super::laps::FileLaps>,
+    pub(super) trip_file: Vec<usize>,
+    pub(super) scoring: ecotwin::measure::lap_compare::Scoring,
+}
+
+impl Loaded {
+    /// Every trip's laps with `model`.
+    pub(super) fn lap_rows(
+        &self,
+        model: &Model,
+    ) -> Vec<ecotwin::measure::lap_compare::LapComparison> {
+        if self.laps.is_empty() {
+            return Vec::new();
+        }
+        self.trips
+            .iter()
+            .zip(&self.trip_file)
+            .flat_map(|(trip, &f)| {
+                ecotwin::measure::lap_compare::trip_laps(
+                    &self.laps[f].split,
+                    trip,
+                    model,
+                    &self.scoring,
+                )
+            })
+            .collect()
+    }
 }
 
 pub(super) fn load(a: &MeasureArgs) -> Result<Loaded> {
@@ -117,8 +147,16 @@ pub(super) fn load(a: &MeasureArgs) -> Result<Loaded> {
     let mut data_issues = Vec::new();
     let mut logs = Vec::new();
     let mut unmeasured = Vec::new();
+    let scoring = a.laps.scoring()?;
+    let want_laps = a
+        .laps
+        .wanted(matches!(model.to_vehicle()?, Vehicle::SemCar(_)));
+    let (mut laps, mut trip_file) = (Vec::new(), Vec::new());
     for path in &a.telemetry {
         let (tel, report): (Telemetry, _) = Telemetry::from_csv(path, mapping.as_ref())?;
+        if want_laps {
+            laps.push(super::laps::split(&tel, &a.laps)?);
+        }
         for i in &report.issues {
             data_issues.push(format!("{}:{}: {}", path.display(), i.line, i.message));
         }
@@ -155,6 +193,7 @@ pub(super) fn load(a: &MeasureArgs) -> Result<Loaded> {
                 unmeasured.push(path.display().to_string());
             }
             trips.push(trip);
+            trip_file.push(laps.len().saturating_sub(1));
         }
     }
     let names: Vec<String> = a
@@ -182,6 +221,9 @@ pub(super) fn load(a: &MeasureArgs) -> Result<Loaded> {
         trips,
         data_issues,
         corrections: logs,
+        laps,
+        trip_file,
+        scoring,
     })
 }
 
@@ -191,6 +233,15 @@ struct CompareOut<'a> {
     comparison: &'a ecotwin::measure::compare::Comparison,
     corrections: &'a [String],
     data_issues: &'a [String],
+    laps: Option<LapsOut<'a>>,
+}
+
+/// The laps in a JSON output.
+#[derive(Serialize)]
+struct LapsOut<'a> {
+    splits: &'a [super::laps::FileLaps],
+    rows: &'a [ecotwin::measure::lap_compare::LapComparison],
+    summary: ecotwin::measure::lap_compare::LapSummary,
 }
 
 /// Stages a figure as SVG and PNG in `dir`, returning the final PNG path.
@@ -282,107 +333,23 @@ fn compare_plots(
     Ok(written)
 }
 
-/// Forward comparison for a throttle-driven car: the logged throttle drives the twin.
-fn run_forward_compare(
-    a: &MeasureArgs,
-    car: &ecotwin::vehicle::SemCar,
-    out: &mut dyn Write,
-) -> Result<()> {
-    let mapping = load_mapping(a)?;
-    let mut rows = Vec::new();
-    let mut issues = Vec::new();
-    for path in &a.telemetry {
-        let (tel, report) = Telemetry::from_csv(path, mapping.as_ref())?;
-        for i in &report.issues {
-            issues.push(format!("{}:{}: {}", path.display(), i.line, i.message));
-        }
-        rows.extend(ecotwin::measure::forward::forward_compare(car, &tel)?);
-    }
-    // effects the car file lists besides its own parameters (e.g. an idle draw fitted by
-    // calibrate) are applied by diagnose and calibrate, not by the forward simulation: say so
-    if !car.params.effects.is_empty() {
-        let names: Vec<&str> = car.params.effects.iter().map(|e| e.name.as_str()).collect();
-        issues.insert(
-            0,
-            format!(
-                "{}: the forward simulation does not model the file's effects ({}); this comparison leaves them out (diagnose and calibrate apply them, in backward mode)",
-                a.vehicle,
-                names.join(", ")
-            ),
-        );
-    }
-    let (m, s): (f64, f64) = rows.iter().fold((0.0, 0.0), |(m, s), r| {
-        (m + r.energy_measured_j, s + r.energy_model_j)
-    });
-    let mean_abs =
-        rows.iter().map(|r| r.energy_error_pct.abs()).sum::<f64>() / rows.len().max(1) as f64;
-    let overall = ecotwin::measure::compare::Overall {
-        energy_error_pct: 100.0 * (s - m) / m.abs().max(1.0),
-        mean_abs_trip_error_pct: mean_abs,
-    };
-    let o = serde_json::json!({ "mode": "forward", "trips": rows, "overall": overall, "data_issues": issues });
-    super::report::record_measure(a, "compare", &o, &[])?;
-    if a.json {
-        ecotwin::io::finite::check("forward comparison", &rows)?;
-        writeln!(out, "{}", super::json("forward comparison", &o)?)?;
-        return Ok(());
-    }
-    writeln!(
-        out,
-        "forward mode: the logged throttle drives {}",
-        car.params.name
-    )?;
-    writeln!(out, "piece                 duration s  distance m (log / model)  speed RMSE m/s  current RMSE A   measured J     model J   error %")?;
-    for r in &rows {
-        writeln!(
-            out,
-            "{:<20} {:>10.1} {:>12.0} / {:<9.0} {:>12.2} {:>14} {:>12.0} {:>11.0} {:>+9.1}",
-            r.file,
-            r.duration_s,
-            r.distance_measured_m,
-            r.distance_model_m,
-            r.speed_rmse_mps,
-            r.current_rmse_a
-                .map_or("-".to_string(), |c| format!("{c:.2}")),
-            r.energy_measured_j,
-            r.energy_model_j,
-            r.energy_error_pct
-        )?;
-    }
-    if rows.iter().any(|r| r.voltage_from_model) {
-        writeln!(
-            out,
-            "(no voltage logged: the measured energy is ∫ V_model·I_measured dt)"
-        )?;
-    }
-    writeln!(
-        out,
-        "overall: energy error {:+.2} %, mean |error| {:.2} %",
-        overall.energy_error_pct, overall.mean_abs_trip_error_pct
-    )?;
-    for i in issues.iter().take(10) {
-        writeln!(out, "  data: {i}")?;
-    }
-    if issues.len() > 10 {
-        writeln!(
-            out,
-            "  … and {} more data issues (all of them in --json)",
-            issues.len() - 10
-        )?;
-    }
-    Ok(())
-}
-
 pub fn run_compare(a: &MeasureArgs, out: &mut dyn Write) -> Result<()> {
     if let Vehicle::SemCar(car) = super::load_vehicle(&a.vehicle)? {
-        return run_forward_compare(a, &car, out);
+        return super::laps::run_forward_compare(a, &car, out);
     }
     let l = load(a)?;
-    let c = compare(&l.model, &l.trips, 1000.0);
+    let c = ecotwin::measure::compare::compare_with(&l.model, &l.trips, 1000.0, &l.scoring);
+    let lap_rows = l.lap_rows(&l.model);
+    let lap_summary = ecotwin::measure::lap_compare::summarise(&lap_rows);
     let o = CompareOut {
         comparison: &c,
         corrections: &l.corrections,
         data_issues: &l.data_issues,
+        laps: (!l.laps.is_empty()).then_some(LapsOut {
+            splits: &l.laps,
+            rows: &lap_rows,
+            summary: lap_summary,
+        }),
     };
     let json = super::json("comparison", &o)?;
     let mut files = Staged::new();
@@ -403,19 +370,27 @@ pub fn run_compare(a: &MeasureArgs, out: &mut dyn Write) -> Result<()> {
     for t in &c.trips {
         writeln!(
             out,
-            "{:<22} {:>13.0} {:>13.0} {:>+9.2} {:>14.0} {:>13.0}",
+            "{:<22} {:>13.0} {:>13.0} {:>9} {:>14.0} {:>13.0}",
             t.file,
             t.energy_measured_j,
             t.energy_model_j,
-            t.energy_error_pct,
+            t.score
+                .energy_error_pct
+                .map_or("-".to_string(), |e| format!("{e:+.2}")),
             t.power_rmse_w,
             t.max_cumulative_drift_j
         )?;
+        for w in &t.score.warnings {
+            writeln!(out, "  warning: {}: {w}", t.file)?;
+        }
     }
     writeln!(
         out,
-        "overall: energy error {:+.2} %, mean |trip error| {:.2} %",
-        c.overall.energy_error_pct, c.overall.mean_abs_trip_error_pct
+        "overall: energy error {:+.2} %, mean |trip error| {:.2} % over {} scored trip(s) of {}",
+        c.overall.energy_error_pct,
+        c.overall.mean_abs_trip_error_pct,
+        c.overall.scored_trips,
+        c.trips.len()
     )?;
     writeln!(out, "\nwhere it fails, by regime:\nregime        time s     measured J       model J    residual J   share %")?;
     for r in &c.regimes {
@@ -463,10 +438,28 @@ pub fn run_compare(a: &MeasureArgs, out: &mut dyn Write) -> Result<()> {
             )?;
         }
     }
+    if !l.laps.is_empty() {
+        super::laps::print_laps(&l.laps, &lap_rows, &lap_summary, out)?;
+    }
     for f in &figures {
         writeln!(out, "figure: {}", f.display())?;
     }
     print_notes(&l, out)
+}
+
+/// The data issues: the first 10, and how many more there are (all of them in --json).
+pub(super) fn print_issues(issues: &[String], out: &mut dyn Write) -> Result<()> {
+    for i in issues.iter().take(10) {
+        writeln!(out, "  data: {i}")?;
+    }
+    if issues.len() > 10 {
+        writeln!(
+            out,
+            "  … and {} more data issues (all of them in --json)",
+            issues.len() - 10
+        )?;
+    }
+    Ok(())
 }
 
 pub(super) fn print_notes(l: &Loaded, out: &mut dyn Write) -> Result<()> {
@@ -482,16 +475,7 @@ pub(super) fn print_notes(l: &Loaded, out: &mut dyn Write) -> Result<()> {
             "\ndata problems found on import ({}):",
             l.data_issues.len()
         )?;
-        for c in l.data_issues.iter().take(10) {
-            writeln!(out, "  {c}")?;
-        }
-        if l.data_issues.len() > 10 {
-            writeln!(
-                out,
-                "  … and {} more (all of them in --json)",
-                l.data_issues.len() - 10
-            )?;
-        }
+        print_issues(&l.data_issues, out)?;
     }
     Ok(())
 }
@@ -623,6 +607,7 @@ struct CalibrateOut<'a> {
     test_after: Option<ecotwin::measure::compare::Overall>,
     vehicle_file: &'a Path,
     cross_validation: Option<&'a ecotwin::measure::crossval::CrossValidation>,
+    laps: Option<super::laps::BeforeAfterLaps<'a>>,
 }
 
 /// The leave-one-trip-out table.
@@ -785,6 +770,7 @@ pub fn run_calibrate(a: &CalibrateArgs, out: &mut dyn Write) -> Result<()> {
         )?;
         figure = Some(save(&mut files, &fig, dir, "before-after")?);
     }
+    let (laps_before, laps_after) = (l.lap_rows(&l.model), l.lap_rows(&cal.calibrated));
     let o = CalibrateOut {
         fitted: &cal.fitted,
         correlation: &cal.correlation,
@@ -796,6 +782,8 @@ pub fn run_calibrate(a: &CalibrateArgs, out: &mut dyn Write) -> Result<()> {
         test_after: cal.test_after,
         vehicle_file: &a.out,
         cross_validation: cv.as_ref(),
+        laps: (!l.laps.is_empty())
+            .then(|| super::laps::BeforeAfterLaps::new(&l.laps, &laps_before, &laps_after)),
     };
     let json = super::json("calibration", &o)?;
     files.commit()?;
@@ -850,6 +838,9 @@ pub fn run_calibrate(a: &CalibrateArgs, out: &mut dyn Write) -> Result<()> {
     }
     if let Some(cv) = &cv {
         print_cross_validation(cv, out)?;
+    }
+    if let Some(laps) = &o.laps {
+        laps.print(out)?;
     }
     writeln!(out, "calibrated vehicle: {}", a.out.display())?;
     if let Some(f) = figure {

@@ -3,6 +3,7 @@
 pub mod compare;
 pub mod cuesheet;
 pub mod explain;
+pub mod laps;
 pub mod measure;
 pub mod optimize;
 pub mod optimum;

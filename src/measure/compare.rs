@@ -4,6 +4,7 @@
 use serde::Serialize;
 
 use crate::effects::Interval;
+use crate::measure::lap_compare::{EnergyScore, Scoring};
 use crate::measure::model::Model;
 use crate::measure::trip::Trip;
 
@@ -15,8 +16,12 @@ pub struct TripComparison {
     pub distance_m: f64,
     pub energy_measured_j: f64,
     pub energy_model_j: f64,
-    /// (model − measured)/measured·100.
+    /// (model − measured)/|measured|·100, unscored (the JSON gives the scored one).
+    #[serde(skip)]
     pub energy_error_pct: f64,
+    /// The scored error: no percent below the energy floor ([`Scoring`]).
+    #[serde(flatten)]
+    pub score: EnergyScore,
     /// RMSE of interval-mean power [W].
     pub power_rmse_w: f64,
     /// Largest |cumulative model − measured energy| along the trip [J].
@@ -37,8 +42,10 @@ pub struct Comparison {
 pub struct Overall {
     /// Error of the summed energy of all trips [%].
     pub energy_error_pct: f64,
-    /// Mean of |trip error| [%].
+    /// Mean of |trip error| over the scored trips [%] (0 when none is scored).
     pub mean_abs_trip_error_pct: f64,
+    /// Trips with a scored percent error (measured energy above the floor, [`Scoring`]).
+    pub scored_trips: usize,
 }
 
 /// Driving regimes of an interval (the first that applies, in this order).
@@ -104,9 +111,20 @@ pub struct SegmentRow {
     pub energy_error_pct: f64,
 }
 
-/// Compares the model (with its effects) to each trip's measured energy. Trips without a
-/// measured power are skipped.
+/// Compares the model (with its effects) to each trip's measured energy, with the default
+/// [`Scoring`]. Trips without a measured power are skipped.
 pub fn compare(model: &Model, trips: &[Trip], segment_m: f64) -> Comparison {
+    compare_with(model, trips, segment_m, &Scoring::default())
+}
+
+/// [`compare`] with a scoring of its own: a trip whose measured energy is below the floor
+/// gets no percent error and is left out of the mean |trip error|.
+pub fn compare_with(
+    model: &Model,
+    trips: &[Trip],
+    segment_m: f64,
+    scoring: &Scoring,
+) -> Comparison {
     let mut out = Vec::new();
     let mut regimes: Vec<(f64, f64, f64)> = vec![(0.0, 0.0, 0.0); REGIMES.len()];
     let mut segments = Vec::new();
@@ -155,6 +173,7 @@ pub fn compare(model: &Model, trips: &[Trip], segment_m: f64) -> Comparison {
             energy_measured_j: cm,
             energy_model_j: cs,
             energy_error_pct: 100.0 * (cs - cm) / cm.abs().max(1.0),
+            score: scoring.score(cm, cs, None, trip.distance_m()),
             power_rmse_w: (se / duration.max(1e-9)).sqrt(),
             max_cumulative_drift_j: drift,
         });
@@ -177,16 +196,21 @@ pub fn compare(model: &Model, trips: &[Trip], segment_m: f64) -> Comparison {
             residual_share_pct: 100.0 * (r.2 - r.1).abs() / abs_total,
         })
         .collect();
-    let mean_abs = if out.is_empty() {
+    let scored: Vec<f64> = out
+        .iter()
+        .filter_map(|t| t.score.energy_error_pct)
+        .collect();
+    let mean_abs = if scored.is_empty() {
         0.0
     } else {
-        out.iter().map(|t| t.energy_error_pct.abs()).sum::<f64>() / out.len() as f64
+        scored.iter().map(|e| e.abs()).sum::<f64>() / scored.len() as f64
     };
     Comparison {
         trips: out,
         overall: Overall {
             energy_error_pct: 100.0 * (model_total - meas_total) / meas_total.abs().max(1.0),
             mean_abs_trip_error_pct: mean_abs,
+            scored_trips: scored.len(),
         },
         regimes,
         segments,

@@ -13,6 +13,8 @@ use std::path::Path;
 use serde::Serialize;
 
 use crate::error::{Error, Result};
+use crate::measure::lap_compare::{compare_laps, EnergyScore, LapComparison, PieceSeries, Scoring};
+use crate::measure::laps::LapSplit;
 use crate::measure::telemetry::Telemetry;
 use crate::sim::{simulate, SimOptions};
 use crate::strategy::{Index, Strategy, StrategyBody};
@@ -32,17 +34,34 @@ pub struct ForwardComparison {
     pub current_rmse_a: Option<f64>,
     pub energy_measured_j: f64,
     pub energy_model_j: f64,
-    pub energy_error_pct: f64,
+    /// The energy error, scored only when the model stayed on the logged route and the
+    /// measured energy is above the floor ([`Scoring`]).
+    #[serde(flatten)]
+    pub score: EnergyScore,
     /// Whether the measured energy uses the model's voltage (no voltage logged).
     pub voltage_from_model: bool,
+    /// The laps of the piece (when a lap split is given).
+    pub laps: Vec<LapComparison>,
 }
 
 fn interp(x: &[f64], y: &[f64], at: f64) -> f64 {
     crate::track::interp_clamped(x, y, at)
 }
 
-/// Simulates every piece of a log with its throttle and compares.
+/// Simulates every piece of a log with its throttle and compares, with the default
+/// [`Scoring`] and no laps.
 pub fn forward_compare(car: &SemCar, tel: &Telemetry) -> Result<Vec<ForwardComparison>> {
+    forward_compare_with(car, tel, None, &Scoring::default())
+}
+
+/// Simulates every piece of a log with its throttle and compares, piece by piece and, with
+/// a lap split of the same log, lap by lap.
+pub fn forward_compare_with(
+    car: &SemCar,
+    tel: &Telemetry,
+    laps: Option<&LapSplit>,
+    scoring: &Scoring,
+) -> Result<Vec<ForwardComparison>> {
     if tel.battery_current_a.is_none() {
         // a score needs a measured energy: without a current there is none
         return Err(Error::Simulation(format!(
@@ -153,44 +172,67 @@ pub fn forward_compare(car: &SemCar, tel: &Telemetry) -> Result<Vec<ForwardCompa
         };
         let (sum, trace) = simulate(&vehicle, &track, &strategy, &opts)?;
         let tt: Vec<f64> = trace.rows.iter().map(|r| r.time_s).collect();
-        let tv: Vec<f64> = trace.rows.iter().map(|r| r.speed_mps).collect();
-        let ti: Vec<f64> = trace.rows.iter().map(|r| r.battery_current_a).collect();
-        let tu: Vec<f64> = trace.rows.iter().map(|r| r.battery_voltage_v).collect();
-        let mut se_v = 0.0;
-        let (mut se_i, mut e_meas) = (0.0, 0.0);
+        let at = |f: &dyn Fn(&crate::sim::TraceRow) -> f64| -> Vec<f64> {
+            let y: Vec<f64> = trace.rows.iter().map(f).collect();
+            t.iter().map(|&x| interp(&tt, &y, x)).collect()
+        };
+        // the model at the log's rows
+        let mv = at(&|r| r.speed_mps);
+        let mi = at(&|r| r.battery_current_a);
+        let mu = at(&|r| r.battery_voltage_v);
+        let md = at(&|r| r.distance_m);
+        let me = at(&|r| r.energy.get(crate::sim::Flow::BatteryTerminal));
         let current = tel.battery_current_a.as_ref().map(|c| &c[range.clone()]);
         let voltage = tel.battery_voltage_v.as_ref().map(|c| &c[range.clone()]);
+        let (mut se_v, mut se_i) = (0.0, 0.0);
+        let mut e_meas = vec![0.0; t.len()];
         for k in 0..t.len() {
-            se_v += (interp(&tt, &tv, t[k]) - v[k]).powi(2);
+            se_v += (mv[k] - v[k]).powi(2);
             if let Some(c) = current {
-                se_i += (interp(&tt, &ti, t[k]) - c[k]).powi(2);
+                se_i += (mi[k] - c[k]).powi(2);
                 if k > 0 {
                     let dtk = t[k] - t[k - 1];
-                    let vk = |j: usize| voltage.map_or_else(|| interp(&tt, &tu, t[j]), |u| u[j]);
-                    e_meas += 0.5 * (vk(k) * c[k] + vk(k - 1) * c[k - 1]) * dtk;
+                    let vk = |j: usize| voltage.map_or(mu[j], |u| u[j]);
+                    e_meas[k] = e_meas[k - 1] + 0.5 * (vk(k) * c[k] + vk(k - 1) * c[k - 1]) * dtk;
                 }
             }
         }
         let m = t.len() as f64;
+        let name = if p == 0 {
+            tel.name.clone()
+        } else {
+            format!("{}#{}", tel.name, p + 1)
+        };
+        let measured = e_meas.last().copied().unwrap_or(0.0);
+        let lap_rows = match laps {
+            Some(split) => compare_laps(
+                split,
+                &PieceSeries {
+                    piece: &name,
+                    time_s: &tel.time_s[range.clone()],
+                    distance_log_m: &d,
+                    distance_model_m: Some(&md),
+                    energy_measured_j: &e_meas,
+                    energy_model_j: &me,
+                    speed_log_mps: v,
+                    speed_model_mps: Some(&mv),
+                },
+                scoring,
+            ),
+            None => Vec::new(),
+        };
         out.push(ForwardComparison {
-            file: if p == 0 {
-                tel.name.clone()
-            } else {
-                format!("{}#{}", tel.name, p + 1)
-            },
+            file: name,
             duration_s: duration,
             distance_measured_m: total,
             distance_model_m: sum.distance_m,
             speed_rmse_mps: (se_v / m).sqrt(),
             current_rmse_a: current.map(|_| (se_i / m).sqrt()),
-            energy_measured_j: e_meas,
+            energy_measured_j: measured,
             energy_model_j: sum.energy_j,
-            energy_error_pct: if e_meas.abs() > 0.0 {
-                100.0 * (sum.energy_j - e_meas) / e_meas.abs()
-            } else {
-                0.0
-            },
+            score: scoring.score(measured, sum.energy_j, Some(sum.distance_m - total), total),
             voltage_from_model: voltage.is_none(),
+            laps: lap_rows,
         });
     }
     if out.is_empty() {

@@ -162,6 +162,7 @@ pub mod evidence;
 pub mod explain;
 pub mod fit;
 pub mod forward;
+pub mod lap_compare;
 pub mod laps;
 pub mod model;
 pub mod synth;
