@@ -101,6 +101,22 @@ section_optimizers() {
     rm -rf "$d"
 }
 
+section_validation_rakata() {
+    say "docs/validation.md §7 (RAKATA) and docs/measurement.md (Laps): the SEM car on the RAKATA log, per lap, before and after calibrating"
+    local D=../shared/data/real/rakata-sem-urban d
+    if [[ ! -f "$D/datalog22nov.csv" ]]; then
+        echo "skipped: $D not found (the RAKATA log lives outside the repository)"
+        return
+    fi
+    d="$(mktemp -d)"
+    run "$E" compare --vehicle sem-uc --mapping rakata-sem --telemetry "$D/datalog22nov.csv"
+    for fx in rolling,drivetrain_loss aero aux; do
+        run "$E" calibrate --vehicle sem-uc --mapping rakata-sem --telemetry "$D/datalog22nov.csv" --effects "$fx" --out "$d/cal-$fx.toml"
+        run "$E" compare --vehicle "$d/cal-$fx.toml" --mapping rakata-sem --telemetry "$D/datalog22nov.csv"
+    done
+    rm -rf "$d"
+}
+
 filter="${1:-}"
 for f in $(declare -F | awk '{print $3}' | grep '^section_'); do
     if [[ -z "$filter" || "$f" == *"$filter"* ]]; then

@@ -826,6 +826,16 @@ pub fn run_calibrate(a: &CalibrateArgs, out: &mut dyn Write) -> Result<()> {
         cal.before.energy_error_pct,
         cal.after.energy_error_pct
     )?;
+    if cal.before.scored_trips < train.len() {
+        writeln!(
+            out,
+            "  note: {} of {} training trip(s) scored; the others measured less than {:.0} J (near a standstill): no percent error for them",
+            cal.before.scored_trips,
+            train.len(),
+            // the fit's own comparison scores with the default floor
+            ecotwin::measure::lap_compare::Scoring::default().min_scored_energy_j
+        )?;
+    }
     if let (Some(b), Some(af)) = (cal.test_before, cal.test_after) {
         writeln!(
             out,

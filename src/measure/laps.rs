@@ -263,9 +263,15 @@ pub fn split_laps(tel: &Telemetry, set: &LapSettings) -> Result<LapSplit> {
     let moving = (0..n).find(|&k| tel.speed_mps[k] >= STANDSTILL_BELOW_MPS);
     let first = moving.map_or(0, |k| k.saturating_sub(1));
     if first > 0 {
+        let paused = (1..=first).filter(|&k| gap[k]).count();
         notes.push(format!(
-            "the first {:.1} s at a standstill are before the start (not lap time)",
-            tel.time_s[first] - tel.time_s[0]
+            "the log's first {:.1} s (at a standstill{}) are before the car first moves: not lap time",
+            tel.time_s[first] - tel.time_s[0],
+            if paused > 0 {
+                format!(", with {paused} time gap(s)")
+            } else {
+                String::new()
+            }
         ));
     }
     // after this row the position on the lap is unknown (length method only)
