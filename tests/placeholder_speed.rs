@@ -10,6 +10,8 @@ use std::process::Command;
 
 use ecotwin::measure::telemetry::{IssueKind, Mapping, Telemetry};
 
+mod common;
+
 const DT_MS: f64 = 207.0;
 const ROWS: usize = 300;
 /// Rows without a fix (and with the placeholder speed).
@@ -74,18 +76,7 @@ fn a_placeholder_speed_is_flagged_and_never_scored() {
     // the SEM car in the measurement loop (backward mode, from the logged speed): the
     // placeholder is listed and the trips are the two measured pieces
     let p = path.to_str().unwrap();
-    let run = |args: &[&str]| {
-        let out = Command::new(env!("CARGO_BIN_EXE_ecotwin"))
-            .args(args)
-            .output()
-            .unwrap();
-        assert!(
-            out.status.success(),
-            "{args:?}: {}",
-            String::from_utf8_lossy(&out.stderr)
-        );
-        String::from_utf8_lossy(&out.stdout).into_owned()
-    };
+    let run = common::ecotwin_ok;
     let text = run(&[
         "compare",
         "--vehicle",

@@ -96,6 +96,21 @@ fn opt(v: Option<f64>, w: usize, p: usize) -> String {
     v.map_or(format!("{:>w$}", "-"), |x| format!("{x:>w$.p$}"))
 }
 
+/// How each log was split, and its notes.
+fn print_splits(files: &[FileLaps], out: &mut dyn Write) -> Result<()> {
+    for f in files {
+        writeln!(
+            out,
+            "laps of {} (by {}): {} complete",
+            f.file, f.split.method, f.split.complete
+        )?;
+        for n in &f.split.notes {
+            writeln!(out, "  note: {n}")?;
+        }
+    }
+    Ok(())
+}
+
 /// The lap split notes and the per-lap table.
 pub fn print_laps(
     files: &[FileLaps],
@@ -103,16 +118,8 @@ pub fn print_laps(
     sum: &LapSummary,
     out: &mut dyn Write,
 ) -> Result<()> {
-    for f in files {
-        writeln!(
-            out,
-            "\nlaps of {} (by {}): {} complete",
-            f.file, f.split.method, f.split.complete
-        )?;
-        for n in &f.split.notes {
-            writeln!(out, "  note: {n}")?;
-        }
-    }
+    writeln!(out)?;
+    print_splits(files, out)?;
     if rows.is_empty() {
         return Ok(());
     }
@@ -319,16 +326,7 @@ impl<'a> BeforeAfterLaps<'a> {
 
     /// The per-lap table, before and after (the same laps, the model changed).
     pub fn print(&self, out: &mut dyn Write) -> Result<()> {
-        for f in self.splits {
-            writeln!(
-                out,
-                "laps of {} (by {}): {} complete",
-                f.file, f.split.method, f.split.complete
-            )?;
-            for n in &f.split.notes {
-                writeln!(out, "  note: {n}")?;
-            }
-        }
+        print_splits(self.splits, out)?;
         writeln!(out, "lap  piece                      duration s  distance m  measured J   before J  before %    after J   after %")?;
         let pct = |r: &LapComparison| {
             r.score
