@@ -244,95 +244,6 @@ struct LapsOut<'a> {
     summary: ecotwin::measure::lap_compare::LapSummary,
 }
 
-/// Stages a figure as SVG and PNG in `dir`, returning the final PNG path.
-fn save(
-    files: &mut Staged,
-    figure: &ecotwin::plot::Figure,
-    dir: &Path,
-    stem: &str,
-) -> Result<PathBuf> {
-    files.write(&dir.join(format!("{stem}.svg")), figure.to_svg().as_bytes())?;
-    let png = dir.join(format!("{stem}.png"));
-    files.write(&png, &figure.to_png_bytes()?)?;
-    Ok(png)
-}
-
-/// Measured against model over time and distance for each trip, and the residual by regime.
-fn compare_plots(
-    files: &mut Staged,
-    l: &Loaded,
-    c: &ecotwin::measure::compare::Comparison,
-    dir: &Path,
-) -> Result<Vec<PathBuf>> {
-    let mut written = Vec::new();
-    for trip in &l.trips {
-        let Some(meas) = &trip.measured_j else {
-            continue;
-        };
-        let model = trip.model_j(&l.model);
-        let t: Vec<f64> = trip
-            .t_start_s
-            .iter()
-            .zip(&trip.intervals)
-            .map(|(t, iv)| t + 0.5 * iv.dt_s)
-            .collect();
-        let d: Vec<f64> = trip
-            .s_start_m
-            .iter()
-            .zip(&trip.intervals)
-            .map(|(s, iv)| s + 0.5 * iv.ds_m)
-            .collect();
-        let v: Vec<f64> = trip.intervals.iter().map(|iv| iv.speed_mps).collect();
-        // power averaged over about 10 intervals so the two curves can be told apart
-        let avg = |e: &[f64]| -> Vec<f64> {
-            (0..e.len())
-                .map(|k| {
-                    let (lo, hi) = (k.saturating_sub(5), (k + 5).min(e.len()));
-                    let dt: f64 = trip.intervals[lo..hi].iter().map(|iv| iv.dt_s).sum();
-                    e[lo..hi].iter().sum::<f64>() / dt.max(1e-9)
-                })
-                .collect()
-        };
-        let cum = |e: &[f64]| -> Vec<f64> {
-            e.iter()
-                .scan(0.0, |acc, x| {
-                    *acc += x;
-                    Some(*acc)
-                })
-                .collect()
-        };
-        let fig = ecotwin::plot::measured_vs_model(
-            &t,
-            &d,
-            &v,
-            &avg(meas),
-            &avg(&model),
-            &cum(meas),
-            &cum(&model),
-            &format!("{}: measured and model", trip.name),
-        )?;
-        written.push(save(
-            files,
-            &fig,
-            dir,
-            &format!("{}-measured-vs-model", trip.name),
-        )?);
-    }
-    let regimes: Vec<(String, f64)> = c
-        .regimes
-        .iter()
-        .map(|r| (r.regime.clone(), r.residual_j))
-        .collect();
-    if !regimes.is_empty() {
-        let fig = ecotwin::plot::residual_by_regime(
-            &regimes,
-            "where the model fails: residual by driving regime",
-        )?;
-        written.push(save(files, &fig, dir, "residual-by-regime")?);
-    }
-    Ok(written)
-}
-
 pub fn run_compare(a: &MeasureArgs, out: &mut dyn Write) -> Result<()> {
     if let Vehicle::SemCar(car) = super::load_vehicle(&a.vehicle)? {
         return super::laps::run_forward_compare(a, &car, out);
@@ -354,7 +265,7 @@ pub fn run_compare(a: &MeasureArgs, out: &mut dyn Write) -> Result<()> {
     let json = super::json("comparison", &o)?;
     let mut files = Staged::new();
     let figures = match &a.plot {
-        Some(dir) => compare_plots(&mut files, &l, &c, dir)?,
+        Some(dir) => super::measure_plots::compare_plots(&mut files, &l, &c, dir)?,
         None => Vec::new(),
     };
     files.commit()?;
@@ -574,9 +485,14 @@ fn diagnose_plots(
         )
         .with_size(960, 440);
     figure.validate()?;
-    let mut written = vec![save(files, &figure, dir, "effects-explained")?];
+    let mut written = vec![super::measure_plots::save(
+        files,
+        &figure,
+        dir,
+        "effects-explained",
+    )?];
     let c = compare(&l.model, &l.trips, 1000.0);
-    written.extend(compare_plots(files, l, &c, dir)?);
+    written.extend(super::measure_plots::compare_plots(files, l, &c, dir)?);
     Ok(written)
 }
 
@@ -768,7 +684,12 @@ pub fn run_calibrate(a: &CalibrateArgs, out: &mut dyn Write) -> Result<()> {
                 names.join(", ")
             ),
         )?;
-        figure = Some(save(&mut files, &fig, dir, "before-after")?);
+        figure = Some(super::measure_plots::save(
+            &mut files,
+            &fig,
+            dir,
+            "before-after",
+        )?);
     }
     let (laps_before, laps_after) = (l.lap_rows(&l.model), l.lap_rows(&cal.calibrated));
     let o = CalibrateOut {

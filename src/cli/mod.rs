@@ -5,6 +5,7 @@ pub mod cuesheet;
 pub mod explain;
 pub mod laps;
 pub mod measure;
+pub mod measure_plots;
 pub mod optimize;
 pub mod optimum;
 pub mod pareto;
