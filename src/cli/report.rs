@@ -95,6 +95,7 @@ pub fn record_measure(
     let mut inputs = vec![("vehicle", a.vehicle.as_str())];
     inputs.extend(a.mapping.as_deref().map(|m| ("mapping", m)));
     inputs.extend(corrections.as_deref().map(|c| ("corrections", c)));
+    inputs.extend(a.laps.track.as_deref().map(|t| ("track", t)));
     inputs.extend(telemetry.iter().map(|t| ("telemetry", t.as_str())));
     record_run_with_outputs(dir, command, &inputs, outputs)?;
     Ok(())
