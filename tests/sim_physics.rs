@@ -502,3 +502,32 @@ fn a_lap_stop_brakes_to_rest_and_the_ledger_closes() {
     let later = tr.rows.iter().find(|r| r.distance_m > lap + 20.0).unwrap();
     assert!(later.speed_mps > 1.0);
 }
+
+/// The trace's battery power, integrated by trapezoids over its rows, gives the ledger's
+/// terminal energy within 0.5 % on every shipped strategy and track, ramps and freewheel
+/// spin-ups included: a row reports the current the model drew, not the spike a free rotor
+/// would show if the next step's throttle were applied at the row (that spike, integrated,
+/// was 4 % of a pulse-and-glide lap on ramped pulses).
+#[test]
+fn the_traced_battery_power_integrates_to_the_ledger() {
+    for (track, _, _) in presets::TRACKS {
+        for (strategy, _) in presets::STRATEGIES {
+            let (s, tr) = run(track, strategy, ecotwin::sim::DEFAULT_STEP_S, true);
+            let trapezoid_j: f64 = tr
+                .rows
+                .windows(2)
+                .map(|w| {
+                    0.5 * (w[0].battery_power_w + w[1].battery_power_w)
+                        * (w[1].time_s - w[0].time_s)
+                })
+                .sum();
+            let rel = (trapezoid_j - s.energy_j).abs() / s.energy_j;
+            assert!(
+                rel < 5e-3,
+                "{track}/{strategy}: trace {trapezoid_j:.1} J, ledger {:.1} J ({:+.2} %)",
+                s.energy_j,
+                100.0 * (trapezoid_j - s.energy_j) / s.energy_j
+            );
+        }
+    }
+}

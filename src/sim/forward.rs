@@ -69,6 +69,9 @@ struct State {
     engaged: bool,
     rotor_rad_s: f64,
     last_ib: f64,
+    /// Throttle the free rotor's last step ran under (its mid-step value): the trace's
+    /// current of a free rotor is the model's own, not that of the next step's throttle.
+    free_throttle: f64,
     ledger: Ledger,
 }
 
@@ -231,6 +234,8 @@ impl<'a> Sim<'a> {
         new.v_rc = st.v_rc + 0.5 * dt * (k1.vrc_rate + k2.vrc_rate);
         new.ledger.add_trapezoid(&k1.rates, &k2.rates, dt);
         new.last_ib = k2.ds.battery_current_a;
+        // a rotor released at the end of this step runs free under the step's end throttle
+        new.free_throttle = k2.ds.throttle;
         let mut event_frac = self.motion_event(st, &new, s_limit);
         let t1 = k1.ds.motor_torque_nm;
         let t2 = k2.ds.motor_torque_nm;
@@ -291,6 +296,7 @@ impl<'a> Sim<'a> {
         let th = car.battery.thevenin(st.soc, st.v_rc, st.last_ib);
         let vb = th.source_v - th.resistance_ohm * st.last_ib;
         let line = car.driven_line(h, st.soc, st.v_rc);
+        new.free_throttle = h;
         let w0 = car.motor_rad_per_m * st.v;
         let w_rate = car.motor_rad_per_m * (new.v - st.v) / dt;
         let w_end = car.motor_rad_per_m * new.v.max(0.0);
@@ -457,6 +463,7 @@ pub(super) fn run<S: ThrottleSource + ?Sized>(
         engaged: true,
         rotor_rad_s: car.motor_rad_per_m * v0,
         last_ib: 0.0,
+        free_throttle: 0.0,
         ledger: Ledger::default(),
     };
     let ke0 = car.kinetic_energy_j(v0, st.rotor_rad_s);
@@ -665,13 +672,22 @@ pub(super) fn run<S: ThrottleSource + ?Sized>(
                 k.ds.throttle = seg_now.throttle(st.t, st.s);
                 k.ds.duty = car.controller.duty(k.ds.throttle);
                 k.ds.motor_speed_rad_s = st.rotor_rad_s;
-                // instantaneous current of the free rotor at the end of the step
+                // current of the free rotor at the end of the step, under the throttle the
+                // step ran with (the rotor settles in a few ms: with the row's own throttle a
+                // ramp would show a spike that the step never drew, about 10× its mean)
+                // (a throttle released at the row passes no current at all)
+                let h_step = if k.ds.throttle > 0.0 {
+                    st.free_throttle
+                } else {
+                    0.0
+                };
                 let i_m = car
-                    .driven_line(k.ds.throttle, st.soc, st.v_rc)
+                    .driven_line(h_step, st.soc, st.v_rc)
                     .filter(|l| l.t0_nm > 0.0)
                     .map_or(0.0, |l| l.current_a(st.rotor_rad_s));
-                let eta = car.controller.efficiency(i_m, k.ds.throttle);
-                let i_b = car.motor_count() * k.ds.duty * i_m / eta;
+                let eta = car.controller.efficiency(i_m, h_step);
+                let duty = car.controller.duty(h_step);
+                let i_b = car.motor_count() * duty * i_m / eta;
                 k.ds.motor_current_a = i_m;
                 k.ds.controller_efficiency = eta;
                 k.ds.battery_current_a = i_b;
