@@ -311,7 +311,7 @@ fn every_registered_effect_has_an_acceptance_test() {
     // the synthetic data here are a simple EV's; the SEM car's own effects are not tested here
     for e in REGISTRY
         .iter()
-        .filter(|e| e.applies_to(effects::ModelKind::SimpleEv))
+        .filter(|e| e.candidate() && e.applies_to(effects::ModelKind::SimpleEv))
     {
         assert!(
             TESTED.contains(&e.name()),
@@ -429,7 +429,7 @@ fn seed_sweep() {
     // the simple EV's effects, as in every_registered_effect_has_an_acceptance_test
     for e in REGISTRY
         .iter()
-        .filter(|e| e.applies_to(effects::ModelKind::SimpleEv))
+        .filter(|e| e.candidate() && e.applies_to(effects::ModelKind::SimpleEv))
     {
         let mut ok = 0;
         for seed in 1..=seeds {

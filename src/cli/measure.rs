@@ -45,8 +45,10 @@ pub struct MeasureArgs {
     /// model's power and the residual is judged after them.
     #[arg(long)]
     pub ignore_logged_loads: bool,
-    /// Trip table (CSV with a header `trip,mass_kg`): the mass of each trip by its file stem
-    /// (the vehicle plus that day's driver and payload); other trips keep the vehicle's mass.
+    /// Trip table (CSV with a header `trip,mass_kg` or `trip,payload_kg`): the mass of each
+    /// trip by its file stem (the vehicle plus that day's driver and payload), or the payload
+    /// on top of the vehicle's mass (e.g. a dataset's "+70 kg" notes); other trips keep the
+    /// vehicle's mass. A trip-level parameter: never fitted, never shared between trips.
     #[arg(long)]
     pub trip_table: Option<PathBuf>,
     /// Print one JSON object.
@@ -117,6 +119,7 @@ pub(super) fn load(a: &MeasureArgs) -> Result<Loaded> {
     let mut data_issues = Vec::new();
     let mut logs = Vec::new();
     let mut unmeasured = Vec::new();
+    let mut stems = Vec::new();
     for path in &a.telemetry {
         let (tel, report): (Telemetry, _) = Telemetry::from_csv(path, mapping.as_ref())?;
         for i in &report.issues {
@@ -133,7 +136,7 @@ pub(super) fn load(a: &MeasureArgs) -> Result<Loaded> {
             for l in log.iter().filter(|l| l.applied && l.rows_changed > 0) {
                 logs.push(format!("{}: {}", piece.name, l.message));
             }
-            let known: Vec<String> = if a.ignore_logged_loads {
+            let mut known: Vec<String> = if a.ignore_logged_loads {
                 Vec::new()
             } else {
                 fixed
@@ -143,10 +146,11 @@ pub(super) fn load(a: &MeasureArgs) -> Result<Loaded> {
                     .cloned()
                     .collect()
             };
-            let mut trip = Trip::from_telemetry(&fixed, &model, &known)?;
-            if let Some(&m) = table.get(&tel.name) {
-                trip = trip.with_mass(ecotwin::measure::trip::TripMass::Table(m));
+            if let Some(msg) = ecotwin::measure::trip::implausible_known_loads(&fixed, &known) {
+                data_issues.push(format!("{}: {msg}", piece.name));
+                known.clear();
             }
+            let trip = Trip::from_telemetry(&fixed, &model, &known)?;
             if trip.measured_j.is_none() {
                 data_issues.push(format!(
                     "{}: no measured energy (no battery_power_w, nor battery_voltage_v with battery_current_a): this trip is not scored",
@@ -155,8 +159,10 @@ pub(super) fn load(a: &MeasureArgs) -> Result<Loaded> {
                 unmeasured.push(path.display().to_string());
             }
             trips.push(trip);
+            stems.push(tel.name.clone());
         }
     }
+    let trips = ecotwin::measure::trip::apply_trip_table(trips, &stems, &table, model.mass_kg());
     let names: Vec<String> = a
         .telemetry
         .iter()

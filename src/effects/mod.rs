@@ -11,6 +11,7 @@
 pub mod aero;
 pub mod aux;
 pub mod battery_resistance;
+pub mod climate;
 pub mod cornering;
 pub mod crr_speed;
 pub mod drive_efficiency;
@@ -293,6 +294,13 @@ pub trait Effect: Sync + Send {
     fn apply(&self, p: &[f64], iv: &Interval, nominal: &Nominal, adj: &mut Adjust);
     /// A sentence that explains a fit in words, e.g. "wind of about 4 m/s from the south-west".
     fn explain(&self, p: &[f64], sd: &[f64], nominal: &Nominal) -> String;
+    /// Whether the diagnosis tries it as a candidate (default: yes). An effect that contains
+    /// others of the catalogue (the climate machine holds a constant load and a heater) is
+    /// fitted only when named (`calibrate --effects`), so that it cannot win a diagnosis by
+    /// its extra freedom alone.
+    fn candidate(&self) -> bool {
+        true
+    }
     /// The kinds of vehicle the effect applies to (default: the simple EV only).
     fn applies_to(&self, kind: ModelKind) -> bool {
         kind == ModelKind::SimpleEv
@@ -317,6 +325,7 @@ pub static REGISTRY: &[&dyn Effect] = &[
     &wind::Wind,
     &aux::Aux,
     &heater::Heater,
+    &climate::Climate,
     &payload::Payload,
     &cornering::Cornering,
     &crr_speed::CrrSpeed,

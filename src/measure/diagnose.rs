@@ -253,7 +253,10 @@ pub fn diagnose(model: &Model, trips: &[Trip], settings: &DiagnoseSettings) -> D
     let null_windows_sse = sse(&energy_evidence(&null_model, trips, &wins).window_residuals_j());
     let baseline = mean_abs_trip_error(model, trips);
     let mut out = Vec::new();
-    for &effect in REGISTRY.iter().filter(|e| e.applies_to(model.kind())) {
+    for &effect in REGISTRY
+        .iter()
+        .filter(|e| e.candidate() && e.applies_to(model.kind()))
+    {
         if own.iter().any(|(o, _)| o.name() == effect.name()) {
             continue; // already in the model (and refitted with every other candidate)
         }

@@ -79,10 +79,33 @@ fn wrap_pi(a: f64) -> f64 {
     }
 }
 
-/// A trip table: the mass of each trip [kg] by trip name (the log's file stem), read from a
-/// CSV file with a header `trip,mass_kg` (e.g. the vehicle plus that day's driver and
-/// payload). Errors name the file and the 1-based line.
-pub fn read_trip_table(path: &std::path::Path) -> Result<std::collections::BTreeMap<String, f64>> {
+/// One row of a trip table: the trip's whole mass, or a payload on top of the vehicle's mass.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum TableMass {
+    /// The trip's mass [kg] (column `mass_kg`).
+    Mass(f64),
+    /// Extra mass on top of the vehicle's nominal mass [kg] (column `payload_kg`, e.g. the
+    /// "+70 kg" of a dataset's trip notes).
+    Payload(f64),
+}
+
+impl TableMass {
+    /// The trip mass [kg] for a vehicle of nominal mass `nominal_kg`.
+    pub fn kg(&self, nominal_kg: f64) -> f64 {
+        match *self {
+            TableMass::Mass(m) => m,
+            TableMass::Payload(p) => nominal_kg + p,
+        }
+    }
+}
+
+/// A trip table: the mass of each trip by trip name (the log's file stem), read from a CSV
+/// file with a header `trip,mass_kg` (the vehicle plus that day's driver and payload) or
+/// `trip,payload_kg` (the payload on top of the vehicle's mass; a trip not listed carries
+/// none). Errors name the file and the 1-based line.
+pub fn read_trip_table(
+    path: &std::path::Path,
+) -> Result<std::collections::BTreeMap<String, TableMass>> {
     let text = std::fs::read_to_string(path).map_err(|e| Error::Parse {
         path: path.into(),
         message: format!("cannot read the trip table: {e}"),
@@ -95,39 +118,120 @@ pub fn read_trip_table(path: &std::path::Path) -> Result<std::collections::BTree
         .lines()
         .enumerate()
         .filter(|(_, l)| !l.trim().is_empty());
-    match lines.next() {
-        Some((_, h)) if h.split(',').map(str::trim).eq(["trip", "mass_kg"]) => {}
-        Some((i, h)) => return Err(bad(i + 1, format!("header `{h}`: expected `trip,mass_kg`"))),
+    let payload = match lines.next() {
+        Some((_, h)) if h.split(',').map(str::trim).eq(["trip", "mass_kg"]) => false,
+        Some((_, h)) if h.split(',').map(str::trim).eq(["trip", "payload_kg"]) => true,
+        Some((i, h)) => {
+            return Err(bad(
+                i + 1,
+                format!("header `{h}`: expected `trip,mass_kg` or `trip,payload_kg`"),
+            ))
+        }
         None => {
             return Err(bad(
                 1,
-                "empty file: expected a header `trip,mass_kg`".into(),
+                "empty file: expected a header `trip,mass_kg` or `trip,payload_kg`".into(),
             ))
         }
-    }
+    };
+    let column = if payload { "payload_kg" } else { "mass_kg" };
     let mut out = std::collections::BTreeMap::new();
     for (i, l) in lines {
         let cells: Vec<&str> = l.split(',').map(str::trim).collect();
         let [trip, mass] = cells[..] else {
             return Err(bad(
                 i + 1,
-                format!("`{l}`: expected two cells, trip,mass_kg"),
+                format!("`{l}`: expected two cells, trip,{column}"),
             ));
         };
         let m: f64 = mass
             .parse()
-            .map_err(|_| bad(i + 1, format!("mass_kg `{mass}` is not a number")))?;
-        if !(10.0..=100_000.0).contains(&m) {
-            return Err(bad(
-                i + 1,
-                format!("mass_kg = {mass}: expected a vehicle mass from 10 to 100000 kg"),
-            ));
-        }
-        if out.insert(trip.to_string(), m).is_some() {
+            .map_err(|_| bad(i + 1, format!("{column} `{mass}` is not a number")))?;
+        let row = if payload {
+            if !(-1_000.0..=50_000.0).contains(&m) {
+                return Err(bad(
+                    i + 1,
+                    format!("payload_kg = {mass}: expected a payload from -1000 to 50000 kg"),
+                ));
+            }
+            TableMass::Payload(m)
+        } else {
+            if !(10.0..=100_000.0).contains(&m) {
+                return Err(bad(
+                    i + 1,
+                    format!("mass_kg = {mass}: expected a vehicle mass from 10 to 100000 kg"),
+                ));
+            }
+            TableMass::Mass(m)
+        };
+        if out.insert(trip.to_string(), row).is_some() {
             return Err(bad(i + 1, format!("trip `{trip}` is listed twice")));
         }
     }
     Ok(out)
+}
+
+/// Applies a trip table to the trips: a listed trip takes its mass (a payload on top of the
+/// model's nominal mass); every other trip keeps the mass it had. `stem` names the file a
+/// trip came from (a log cut into pieces gives several trips of one file).
+pub fn apply_trip_table(
+    trips: Vec<Trip>,
+    stems: &[String],
+    table: &std::collections::BTreeMap<String, TableMass>,
+    nominal_kg: f64,
+) -> Vec<Trip> {
+    trips
+        .into_iter()
+        .zip(stems)
+        .map(|(t, stem)| match table.get(stem) {
+            Some(row) => t.with_mass(TripMass::Table(row.kg(nominal_kg))),
+            None => t,
+        })
+        .collect()
+}
+
+/// Standing rows (below this speed [m/s]) judge whether logged loads are plausible.
+const STANDING_MPS: f64 = 0.3;
+/// Least standing time [s] for that judgement.
+const MIN_STANDING_S: f64 = 20.0;
+
+/// Whether the logged auxiliary loads can be true: a load is fed by the battery, so while the
+/// vehicle stands (no traction, no regeneration) the loads together cannot draw more than the
+/// battery delivers. When they do, over at least [`MIN_STANDING_S`] of standing, a channel
+/// is stuck or mis-scaled (the BMW i3 dataset's authors warn that its summer `Heating Power
+/// CAN` can be stuck): the sentence says so, and the loads are not used for that trip. This
+/// judges the log's own channels against each other; nothing is fitted to the energy.
+pub fn implausible_known_loads(tel: &Telemetry, known_loads: &[String]) -> Option<String> {
+    let power = tel.terminal_power_w()?;
+    let loads: Vec<&Vec<f64>> = known_loads
+        .iter()
+        .filter_map(|name| tel.extra.get(name))
+        .collect();
+    if loads.is_empty() {
+        return None;
+    }
+    let (mut t, mut e_batt, mut e_loads) = (0.0, 0.0, 0.0);
+    for k in 0..tel.len().saturating_sub(1) {
+        if tel.speed_mps[k].max(tel.speed_mps[k + 1]) >= STANDING_MPS {
+            continue;
+        }
+        let dt = tel.time_s[k + 1] - tel.time_s[k];
+        t += dt;
+        e_batt += 0.5 * (power[k] + power[k + 1]) * dt;
+        e_loads += loads
+            .iter()
+            .map(|c| 0.5 * (c[k].max(0.0) + c[k + 1].max(0.0)))
+            .sum::<f64>()
+            * dt;
+    }
+    (t >= MIN_STANDING_S && e_loads > e_batt).then(|| {
+        format!(
+            "the logged loads ({}) draw {:.0} W on average over {t:.0} s of standing, more than the {:.0} W the battery delivers then: a channel is stuck or mis-scaled, so no logged load is used for this trip",
+            known_loads.join(", "),
+            e_loads / t,
+            e_batt / t
+        )
+    })
 }
 
 /// Whether an extra channel is an auxiliary load: its name ends in `_power_w`.
@@ -351,12 +455,16 @@ mod tests {
         let p = dir.path().join("trips.csv");
         std::fs::write(&p, "trip,mass_kg\nTripA01,1365\nTripB02, 1455.5\n").unwrap();
         let t = read_trip_table(&p).unwrap();
-        assert_eq!(t["TripA01"], 1365.0);
-        assert_eq!(t["TripB02"], 1455.5);
+        assert_eq!(t["TripA01"], TableMass::Mass(1365.0));
+        assert_eq!(t["TripB02"], TableMass::Mass(1455.5));
         for (text, expected) in [
             (
                 "trip,mass\nA,1\n",
-                "line 1: header `trip,mass`: expected `trip,mass_kg`",
+                "line 1: header `trip,mass`: expected `trip,mass_kg` or `trip,payload_kg`",
+            ),
+            (
+                "trip,payload_kg\nA,-5000\n",
+                "line 2: payload_kg = -5000: expected a payload from -1000 to 50000 kg",
             ),
             (
                 "trip,mass_kg\nA,heavy\n",
@@ -386,6 +494,82 @@ mod tests {
             .with_mass(TripMass::Table(3000.0));
         assert!(trip.intervals.iter().all(|iv| iv.mass_kg == 3000.0));
         assert_eq!(trip.mass, TripMass::Table(3000.0));
+    }
+
+    #[test]
+    fn a_payload_goes_to_its_own_trip_only() {
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("payload.csv");
+        std::fs::write(&p, "trip,payload_kg\nB25,70\n").unwrap();
+        let table = read_trip_table(&p).unwrap();
+        assert_eq!(table["B25"], TableMass::Payload(70.0));
+        let Vehicle::SimpleEv(ev) = presets::vehicle("bmw-i3").unwrap() else {
+            unreachable!("bmw-i3 is a simple EV")
+        };
+        let model = Model::simple(ev).unwrap();
+        let m0 = model.mass_kg();
+        let trip = |name: &str| {
+            let tel =
+                Telemetry::new(name, vec![0.0, 1.0, 2.0, 3.0], vec![1.0, 2.0, 3.0, 3.0]).unwrap();
+            Trip::from_telemetry(&tel, &model, &[]).unwrap()
+        };
+        let stems: Vec<String> = ["B26", "B25", "B25"]
+            .iter()
+            .map(|s| s.to_string())
+            .collect();
+        let trips = vec![trip("B26"), trip("B25-1"), trip("B25-2")];
+        let e0: Vec<f64> = trips
+            .iter()
+            .map(|t| t.model_j(&model).iter().sum())
+            .collect();
+        let trips = apply_trip_table(trips, &stems, &table, m0);
+        assert_eq!(trips[0].mass, TripMass::Nominal(m0));
+        assert!(trips[0].intervals.iter().all(|iv| iv.mass_kg == m0));
+        for t in &trips[1..] {
+            assert_eq!(t.mass, TripMass::Table(m0 + 70.0));
+            assert!(t.intervals.iter().all(|iv| iv.mass_kg == m0 + 70.0));
+        }
+        // the heavier trips need more energy to accelerate; the other one is unchanged
+        let e1: Vec<f64> = trips
+            .iter()
+            .map(|t| t.model_j(&model).iter().sum())
+            .collect();
+        assert_eq!(e1[0], e0[0]);
+        assert!(e1[1] > e0[1] && e1[2] > e0[2], "{e0:?} {e1:?}");
+    }
+
+    #[test]
+    fn logged_loads_above_the_standing_battery_power_are_flagged() {
+        // 60 s standing, then 60 s driving; the battery delivers 1 200 W while standing
+        let n = 121;
+        let t: Vec<f64> = (0..n).map(|k| k as f64).collect();
+        let v: Vec<f64> = t
+            .iter()
+            .map(|&t| if t <= 60.0 { 0.0 } else { 10.0 })
+            .collect();
+        let mut tel = Telemetry::new("A05", t, v).unwrap();
+        tel.battery_power_w = Some(vec![1_200.0; n]);
+        let names = vec!["aircon_power_w".to_string(), "heating_power_w".to_string()];
+        let check = |heat_w: f64, ac_w: f64| {
+            let mut tel = tel.clone();
+            tel.extra.insert("heating_power_w".into(), vec![heat_w; n]);
+            tel.extra.insert("aircon_power_w".into(), vec![ac_w; n]);
+            implausible_known_loads(&tel, &names)
+        };
+        // 800 + 300 W can be fed by 1 200 W; 1 600 + 300 W (a stuck heater channel) cannot
+        assert_eq!(check(800.0, 300.0), None);
+        let msg = check(1_600.0, 300.0).unwrap();
+        assert!(
+            msg.contains("1900 W on average over 60 s of standing, more than the 1200 W"),
+            "{msg}"
+        );
+        // no standing time, no judgement
+        let mut moving = tel.clone();
+        moving.speed_mps = vec![10.0; n];
+        moving
+            .extra
+            .insert("heating_power_w".into(), vec![5_000.0; n]);
+        assert_eq!(implausible_known_loads(&moving, &names), None);
     }
 
     #[test]
