@@ -378,6 +378,12 @@ pub fn effect_with_params(
         "wind" => &[("speed_mps", 5.0), ("from_deg", 225.0)],
         "aux" => &[("extra_w", 1500.0)],
         "heater" => &[("heat_w_per_k", 60.0), ("cool_w_per_k", 0.0)],
+        "climate" => &[
+            ("blower_w", 250.0),
+            ("ua_w_per_k", 60.0),
+            ("carnot_fraction", 0.3),
+            ("setpoint_c", 21.0),
+        ],
         "payload" => &[("extra_mass_kg", 600.0)],
         "cornering" => &[("drag_per_n", 1.0 / 30_000.0)],
         "crr_speed" => &[("crr_per_mps", 3e-4)],

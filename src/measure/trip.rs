@@ -449,6 +449,14 @@ mod tests {
     use super::*;
     use crate::vehicle::{presets, Vehicle};
 
+    /// The energy model of a simple-EV preset.
+    fn model(preset: &str) -> Model {
+        let Vehicle::SimpleEv(ev) = presets::vehicle(preset).unwrap() else {
+            unreachable!("{preset} is a simple EV")
+        };
+        Model::simple(ev).unwrap()
+    }
+
     #[test]
     fn a_trip_table_is_read_and_bad_rows_are_named() {
         let dir = tempfile::tempdir().unwrap();
@@ -484,10 +492,7 @@ mod tests {
             assert_eq!(e, format!("{}: {expected}", p.display()));
         }
         // the trip's intervals take the table's mass
-        let Vehicle::SimpleEv(ev) = presets::vehicle("minibus-ev").unwrap() else {
-            unreachable!("minibus-ev is a simple EV")
-        };
-        let model = Model::simple(ev).unwrap();
+        let model = model("minibus-ev");
         let tel = Telemetry::new("A", vec![0.0, 1.0, 2.0, 3.0], vec![1.0, 2.0, 3.0, 3.0]).unwrap();
         let trip = Trip::from_telemetry(&tel, &model, &[])
             .unwrap()
@@ -503,10 +508,7 @@ mod tests {
         std::fs::write(&p, "trip,payload_kg\nB25,70\n").unwrap();
         let table = read_trip_table(&p).unwrap();
         assert_eq!(table["B25"], TableMass::Payload(70.0));
-        let Vehicle::SimpleEv(ev) = presets::vehicle("bmw-i3").unwrap() else {
-            unreachable!("bmw-i3 is a simple EV")
-        };
-        let model = Model::simple(ev).unwrap();
+        let model = model("bmw-i3");
         let m0 = model.mass_kg();
         let trip = |name: &str| {
             let tel =
@@ -574,10 +576,7 @@ mod tests {
 
     #[test]
     fn a_logged_auxiliary_load_is_added_to_the_model_power() {
-        let Vehicle::SimpleEv(ev) = presets::vehicle("minibus-ev").unwrap() else {
-            unreachable!("minibus-ev is a simple EV")
-        };
-        let model = Model::simple(ev).unwrap();
+        let model = model("minibus-ev");
         let n = 121;
         let t: Vec<f64> = (0..n).map(|k| k as f64).collect();
         let v: Vec<f64> = t.iter().map(|t| 8.0 + 2.0 * (t / 9.0).sin()).collect();
