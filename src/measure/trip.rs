@@ -540,6 +540,52 @@ mod tests {
         assert!(e1[1] > e0[1] && e1[2] > e0[2], "{e0:?} {e1:?}");
     }
 
+    /// On the 16 BMW i3 trips of ../shared (skipped when absent): exactly the four summer
+    /// trips whose heater channel reads more than the battery delivers while standing.
+    #[test]
+    fn the_stuck_i3_heater_channels_are_flagged_and_no_other() {
+        let root =
+            std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data/real/bmw-i3");
+        if !root.is_dir() {
+            eprintln!(
+                "skipped: {} not found (real BMW i3 logs absent)",
+                root.display()
+            );
+            return;
+        }
+        let mapping = crate::measure::telemetry::Mapping::builtin("bmw-i3").unwrap();
+        let mut files: Vec<_> = std::fs::read_dir(&root)
+            .unwrap()
+            .filter_map(|e| e.ok().map(|e| e.path()))
+            .filter(|p| {
+                p.extension().is_some_and(|x| x == "csv")
+                    && p.file_name()
+                        .is_some_and(|n| n.to_string_lossy().starts_with("Trip"))
+            })
+            .collect();
+        files.sort();
+        assert_eq!(files.len(), 16, "{files:?}");
+        let mut flagged = Vec::new();
+        for path in &files {
+            let (tel, _) = Telemetry::from_csv(path, Some(&mapping)).unwrap();
+            let (tel, _) = crate::measure::corrections::apply(
+                &tel,
+                &crate::measure::corrections::Corrections::default(),
+            )
+            .unwrap();
+            let known: Vec<String> = tel
+                .extra
+                .keys()
+                .filter(|k| is_known_load(k))
+                .cloned()
+                .collect();
+            if implausible_known_loads(&tel, &known).is_some() {
+                flagged.push(tel.name.clone());
+            }
+        }
+        assert_eq!(flagged, ["TripA03", "TripA05", "TripA08", "TripA13"]);
+    }
+
     #[test]
     fn logged_loads_above_the_standing_battery_power_are_flagged() {
         // 60 s standing, then 60 s driving; the battery delivers 1 200 W while standing
