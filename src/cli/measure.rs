@@ -45,8 +45,10 @@ pub struct MeasureArgs {
     /// model's power and the residual is judged after them.
     #[arg(long)]
     pub ignore_logged_loads: bool,
-    /// Trip table (CSV with a header `trip,mass_kg`): the mass of each trip by its file stem
-    /// (the vehicle plus that day's driver and payload); other trips keep the vehicle's mass.
+    /// Trip table (CSV with a header `trip,mass_kg` or `trip,payload_kg`): the mass of each
+    /// trip by its file stem (the vehicle plus that day's driver and payload), or the payload
+    /// on top of the vehicle's mass (e.g. a dataset's "+70 kg" notes); other trips keep the
+    /// vehicle's mass. A trip-level parameter: never fitted, never shared between trips.
     #[arg(long)]
     pub trip_table: Option<PathBuf>,
     /// Print one JSON object.
@@ -152,6 +154,7 @@ pub(super) fn load(a: &MeasureArgs) -> Result<Loaded> {
         .laps
         .wanted(matches!(model.to_vehicle()?, Vehicle::SemCar(_)));
     let (mut laps, mut trip_file) = (Vec::new(), Vec::new());
+    let mut stems = Vec::new();
     for path in &a.telemetry {
         let (tel, report): (Telemetry, _) = Telemetry::from_csv(path, mapping.as_ref())?;
         if want_laps {
@@ -171,7 +174,7 @@ pub(super) fn load(a: &MeasureArgs) -> Result<Loaded> {
             for l in log.iter().filter(|l| l.applied && l.rows_changed > 0) {
                 logs.push(format!("{}: {}", piece.name, l.message));
             }
-            let known: Vec<String> = if a.ignore_logged_loads {
+            let mut known: Vec<String> = if a.ignore_logged_loads {
                 Vec::new()
             } else {
                 fixed
@@ -181,10 +184,11 @@ pub(super) fn load(a: &MeasureArgs) -> Result<Loaded> {
                     .cloned()
                     .collect()
             };
-            let mut trip = Trip::from_telemetry(&fixed, &model, &known)?;
-            if let Some(&m) = table.get(&tel.name) {
-                trip = trip.with_mass(ecotwin::measure::trip::TripMass::Table(m));
+            if let Some(msg) = ecotwin::measure::trip::implausible_known_loads(&fixed, &known) {
+                data_issues.push(format!("{}: {msg}", piece.name));
+                known.clear();
             }
+            let trip = Trip::from_telemetry(&fixed, &model, &known)?;
             if trip.measured_j.is_none() {
                 data_issues.push(format!(
                     "{}: no measured energy (no battery_power_w, nor battery_voltage_v with battery_current_a): this trip is not scored",
@@ -194,8 +198,10 @@ pub(super) fn load(a: &MeasureArgs) -> Result<Loaded> {
             }
             trips.push(trip);
             trip_file.push(laps.len().saturating_sub(1));
+            stems.push(tel.name.clone());
         }
     }
+    let trips = ecotwin::measure::trip::apply_trip_table(trips, &stems, &table, model.mass_kg());
     let names: Vec<String> = a
         .telemetry
         .iter()

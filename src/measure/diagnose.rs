@@ -334,7 +334,7 @@ pub fn diagnose(model: &Model, trips: &[Trip], settings: &DiagnoseSettings) -> D
     let candidates: Vec<&'static dyn Effect> = REGISTRY
         .iter()
         .copied()
-        .filter(|e| e.applies_to(model.kind()))
+        .filter(|e| e.candidate() && e.applies_to(model.kind()))
         // one already in the model is refitted with every other candidate
         .filter(|e| !own.iter().any(|(o, _)| o.name() == e.name()))
         .collect();
