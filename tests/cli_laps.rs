@@ -283,4 +283,20 @@ fn rakata_has_no_complete_lap_and_says_so() {
     // the 67 s at a standstill before the pause are below the energy floor: of the two
     // pieces only the drive is scored
     assert_eq!(c["before"]["scored_trips"], 1, "{c}");
+    // the one drive has a wind's signature, but only at the top of the wind's range: not
+    // a verdict (a storm on a test track), said as such
+    let d = json(&[&["diagnose"][..], &base].concat());
+    assert!(d["top"].is_null(), "{}", d["verdict"]);
+    let verdict = d["verdict"].as_str().unwrap();
+    assert!(
+        verdict.starts_with("nothing physical found: wind"),
+        "{verdict}"
+    );
+    let wind = d["effects"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|e| e["name"] == "wind")
+        .unwrap();
+    assert_eq!(wind["only_implausible"], true, "{wind}");
 }

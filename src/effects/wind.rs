@@ -49,6 +49,21 @@ impl Effect for Wind {
     fn apply(&self, p: &[f64], iv: &Interval, n: &Nominal, adj: &mut Adjust) {
         adj.force_n += extra_drag_n(p[0], p[1].to_radians().sin_cos(), iv, n);
     }
+    /// A steady wind at the top of its range (25 m/s, Beaufort 10, a storm) is the data
+    /// asking for more drag than any wind a vehicle is tested in: the residual has the
+    /// signature, not the cause (on the RAKATA log a 187 s session of one loop direction).
+    fn implausible(&self, p: &[f64], _n: &Nominal) -> Vec<String> {
+        let top = self.params()[0].upper;
+        if p[0] >= top * (1.0 - 1e-6) {
+            vec![format!(
+                "a steady wind of {:.1} m/s sits at the top of its range ({top} m/s, a storm): \
+                 the data ask for more than a wind gives",
+                p[0]
+            )]
+        } else {
+            Vec::new()
+        }
+    }
     fn apply_all(&self, p: &[f64], ivs: &[Interval], n: &Nominal, adjs: &mut [Adjust]) {
         let from = p[1].to_radians().sin_cos();
         for (iv, adj) in ivs.iter().zip(adjs) {
@@ -65,5 +80,32 @@ impl Effect for Wind {
             from,
             sd[1]
         )
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn nominal() -> Nominal {
+        Nominal {
+            kind: ModelKind::SimpleEv,
+            mass_kg: 1500.0,
+            cda_m2: 0.6,
+            crr: 0.01,
+            air_density_kg_m3: 1.2,
+            aux_power_w: 300.0,
+            drive_efficiency: 0.9,
+            regen_efficiency: 0.7,
+            battery_resistance_ohm: 0.1,
+        }
+    }
+
+    #[test]
+    fn a_wind_at_the_top_of_its_range_is_implausible_and_a_fresh_breeze_is_not() {
+        let top = Wind.params()[0].upper;
+        assert_eq!(Wind.implausible(&[top, 0.0], &nominal()).len(), 1);
+        assert!(Wind.implausible(&[10.0, 180.0], &nominal()).is_empty());
+        assert!(Wind.implausible(&[0.0, 0.0], &nominal()).is_empty());
     }
 }

@@ -75,6 +75,8 @@ pub struct Candidate {
     pub mean_abs_trip_error_pct: f64,
     /// Parameters not determined by the data (on a bound, or correlated beyond 0.95).
     pub warnings: Vec<String>,
+    /// Whether the fit would have been significant but for a physically impossible size.
+    pub only_implausible: bool,
     #[serde(skip)]
     pub values: Vec<f64>,
 }
@@ -293,10 +295,9 @@ pub fn diagnose(model: &Model, trips: &[Trip], settings: &DiagnoseSettings) -> D
         };
         // a physically impossible fit is never the answer, however well it fits
         let implausible = effect.implausible(&fit.params, &nom);
-        let significant = delta_bic > settings.min_delta_bic
-            && explained >= settings.min_explained
-            && size
-            && implausible.is_empty();
+        let strong = delta_bic > settings.min_delta_bic && explained >= settings.min_explained;
+        let significant = strong && size && implausible.is_empty();
+        let only_implausible = strong && size && !implausible.is_empty();
         let mut warnings = identifiability_warnings(effect, &fit);
         warnings.extend(
             implausible
@@ -326,6 +327,7 @@ pub fn diagnose(model: &Model, trips: &[Trip], settings: &DiagnoseSettings) -> D
             explanation: effect.explain(&fit.params, &fit.sd, &nom),
             mean_abs_trip_error_pct: after,
             warnings,
+            only_implausible,
             values: fit.params.clone(),
         })
     };
@@ -374,7 +376,16 @@ pub fn diagnose(model: &Model, trips: &[Trip], settings: &DiagnoseSettings) -> D
             }
             v
         }
-        None => "nothing significant: no candidate effect explains the residual better than the noise; the nominal model is as good as these data can tell".into(),
+        None => match out.iter().find(|c| c.only_implausible) {
+            // the residual has an effect's signature, but only at a size no vehicle shows
+            Some(c) => format!(
+                "nothing physical found: {} has the residual's signature (ΔBIC {:.1}, {:.0} % explained) only at a physically impossible size (see the warnings); the cause is missing from the candidates, or the data are too few to tell",
+                c.name,
+                c.delta_bic,
+                100.0 * c.explained_fraction
+            ),
+            None => "nothing significant: no candidate effect explains the residual better than the noise; the nominal model is as good as these data can tell".into(),
+        },
     };
     Diagnosis {
         effects: out,
