@@ -171,3 +171,26 @@ fn forward_compare_says_it_leaves_out_the_files_effects() {
         "{text}"
     );
 }
+
+/// Forward mode draws no figures: `--plot` is refused with one sentence, and nothing is
+/// written (it used to write a figure directory without figures).
+#[test]
+fn forward_compare_refuses_plot_and_writes_nothing() {
+    let dir = tempfile::tempdir().unwrap();
+    let log = dir.path().join("datalog.csv");
+    std::fs::write(&log, rakata_log()).unwrap();
+    let figs = dir.path().join("figs");
+    let out = Command::new(env!("CARGO_BIN_EXE_ecotwin"))
+        .args(["compare", "--vehicle", "sem-uc", "--mapping", "rakata-sem"])
+        .args(["--telemetry", log.to_str().unwrap()])
+        .args(["--plot", figs.to_str().unwrap()])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success());
+    assert!(
+        err.contains("forward mode (a sem_car vehicle) draws no figures yet"),
+        "{err}"
+    );
+    assert!(!figs.exists());
+}

@@ -252,6 +252,15 @@ struct LapsOut<'a> {
 
 pub fn run_compare(a: &MeasureArgs, out: &mut dyn Write) -> Result<()> {
     if let Vehicle::SemCar(car) = super::load_vehicle(&a.vehicle)? {
+        // forward mode draws no figures yet: say so rather than write a directory without them
+        if let Some(dir) = &a.plot {
+            bail!(
+                "--plot {}: `compare` in forward mode (a sem_car vehicle) draws no figures yet; \
+                 run without --plot (the tables are in the text and --json), or use \
+                 `diagnose`/`calibrate --plot`, which judge the SEM car in backward mode",
+                dir.display()
+            );
+        }
         return super::laps::run_forward_compare(a, &car, out);
     }
     let l = load(a)?;
