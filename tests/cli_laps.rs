@@ -263,6 +263,7 @@ fn rakata_has_no_complete_lap_and_says_so() {
     );
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("cal.toml");
+    let figs = dir.path().join("figs");
     let c = json(
         &[
             &[
@@ -271,11 +272,17 @@ fn rakata_has_no_complete_lap_and_says_so() {
                 "aux",
                 "--out",
                 out.to_str().unwrap(),
+                "--plot",
+                figs.to_str().unwrap(),
             ][..],
             &base,
         ]
         .concat(),
     );
+    // the figure draws the scored drive only, not the standstill below the energy floor
+    let svg = std::fs::read_to_string(figs.join("before-after.svg")).unwrap();
+    assert!(svg.contains("917–1104 s"), "the drive is drawn");
+    assert!(!svg.contains("0–67 s"), "the standstill piece is not drawn");
     let before = c["laps"]["before"].as_array().unwrap();
     assert_eq!(before.len(), 1, "{}", c["laps"]);
     assert!(before[0]["lap"].is_null() && !before[0]["partial"].is_null());

@@ -358,14 +358,22 @@ impl<'a> BeforeAfterLaps<'a> {
             s.mean_abs_lap_error_pct
                 .map_or("no scored lap".to_string(), |m| format!("{m:.2} %"))
         };
-        writeln!(
-            out,
-            "per lap: mean |lap energy error| {} → {} over {} scored lap(s); {} stretch(es) not scored",
-            mean(&self.summary_before),
-            mean(&self.summary_after),
-            self.summary_after.scored_laps,
-            self.summary_after.unscored
-        )?;
+        if self.summary_before.scored_laps == 0 && self.summary_after.scored_laps == 0 {
+            writeln!(
+                out,
+                "per lap: no complete lap is scored; {} stretch(es) reported, not scored",
+                self.summary_after.unscored
+            )?;
+        } else {
+            writeln!(
+                out,
+                "per lap: mean |lap energy error| {} → {} over {} scored lap(s); {} stretch(es) not scored",
+                mean(&self.summary_before),
+                mean(&self.summary_after),
+                self.summary_after.scored_laps,
+                self.summary_after.unscored
+            )?;
+        }
         Ok(())
     }
 }

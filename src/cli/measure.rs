@@ -8,7 +8,7 @@ use clap::Args;
 use ecotwin::effects::{self, Effect};
 use ecotwin::io::staged::Staged;
 use ecotwin::measure::calibrate::{calibrate_with, OwnEffects};
-use ecotwin::measure::compare::compare;
+use ecotwin::measure::compare::compare_with;
 use ecotwin::measure::corrections::{self, Corrections};
 use ecotwin::measure::diagnose::{diagnose, DiagnoseSettings};
 use ecotwin::measure::model::Model;
@@ -264,7 +264,7 @@ pub fn run_compare(a: &MeasureArgs, out: &mut dyn Write) -> Result<()> {
         return super::laps::run_forward_compare(a, &car, out);
     }
     let l = load(a)?;
-    let c = ecotwin::measure::compare::compare_with(&l.model, &l.trips, 1000.0, &l.scoring);
+    let c = compare_with(&l.model, &l.trips, 1000.0, &l.scoring);
     let lap_rows = l.lap_rows(&l.model);
     let lap_summary = ecotwin::measure::lap_compare::summarise(&lap_rows);
     let o = CompareOut {
@@ -506,7 +506,7 @@ fn diagnose_plots(
         dir,
         "effects-explained",
     )?];
-    let c = compare(&l.model, &l.trips, 1000.0);
+    let c = compare_with(&l.model, &l.trips, 1000.0, &l.scoring);
     written.extend(super::measure_plots::compare_plots(files, l, &c, dir)?);
     Ok(written)
 }
@@ -672,26 +672,34 @@ pub fn run_calibrate(a: &CalibrateArgs, out: &mut dyn Write) -> Result<()> {
     files.write(&a.out, text.as_bytes())?;
     let mut figure = None;
     if let Some(dir) = &a.common.plot {
-        let before = compare(&l.model, &l.trips, 1e9);
-        let after = compare(&cal.calibrated, &l.trips, 1e9);
+        // only the scored trips: a percent error below the energy floor means nothing
+        let before = compare_with(&l.model, &l.trips, 1e9, &l.scoring);
+        let after = compare_with(&cal.calibrated, &l.trips, 1e9, &l.scoring);
         let rows: Vec<(String, f64, f64)> = before
             .trips
             .iter()
             .zip(&after.trips)
             .enumerate()
-            .map(|(i, (b, af))| {
+            .filter_map(|(i, (b, af))| {
                 let tag = if a.test.contains(&(i + 1)) {
                     " (test)"
                 } else {
                     ""
                 };
-                (
+                Some((
                     format!("{}{tag}", b.file),
-                    b.energy_error_pct,
-                    af.energy_error_pct,
-                )
+                    b.score.energy_error_pct?,
+                    af.score.energy_error_pct?,
+                ))
             })
             .collect();
+        if rows.is_empty() {
+            bail!(
+                "--plot {}: no trip is scored (each is below the energy floor or has no measured \
+                 energy), so there is no error to draw; run without --plot",
+                dir.display()
+            );
+        }
         let fig = ecotwin::plot::before_after(
             &rows,
             &format!(
