@@ -290,6 +290,25 @@ fn rakata_has_no_complete_lap_and_says_so() {
     // the 67 s at a standstill before the pause are below the energy floor: of the two
     // pieces only the drive is scored
     assert_eq!(c["before"]["scored_trips"], 1, "{c}");
+    // the floor given on the command line is the one calibrate scores with (the standstill
+    // piece measures a few tens of joules)
+    let low = json(
+        &[
+            &[
+                "calibrate",
+                "--effects",
+                "aux",
+                "--out",
+                out.to_str().unwrap(),
+                "--min-scored-energy-j",
+                "1",
+            ][..],
+            &base,
+        ]
+        .concat(),
+    );
+    assert_eq!(low["before"]["scored_trips"], 2, "{}", low["before"]);
+    assert_eq!(low["after"]["scored_trips"], 2, "{}", low["after"]);
     // the one drive has a wind's signature, but only at the top of the wind's range: not
     // a verdict (a storm on a test track), said as such
     let d = json(&[&["diagnose"][..], &base].concat());

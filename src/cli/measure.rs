@@ -649,7 +649,9 @@ pub fn run_calibrate(a: &CalibrateArgs, out: &mut dyn Write) -> Result<()> {
     } else {
         OwnEffects::Refit
     };
-    let cal = calibrate_with(&l.model, &effects, &train, &test, a.common.window_s, own)?;
+    let mut cal = calibrate_with(&l.model, &effects, &train, &test, a.common.window_s, own)?;
+    // scored with this run's energy floor (--min-scored-energy-j)
+    cal.score(&l.model, &train, &test, &l.scoring);
     let cv = match a.cv {
         Some(_) => {
             let named: Vec<&'static dyn Effect> = if a.effects.is_empty() {
@@ -776,8 +778,7 @@ pub fn run_calibrate(a: &CalibrateArgs, out: &mut dyn Write) -> Result<()> {
             "  note: {} of {} training trip(s) scored; the others measured less than {:.0} J (near a standstill): no percent error for them",
             cal.before.scored_trips,
             train.len(),
-            // the fit's own comparison scores with the default floor
-            ecotwin::measure::lap_compare::Scoring::default().min_scored_energy_j
+            l.scoring.min_scored_energy_j
         )?;
     }
     if let (Some(b), Some(af)) = (cal.test_before, cal.test_after) {

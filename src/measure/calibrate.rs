@@ -7,11 +7,12 @@ use serde::Serialize;
 
 use crate::effects::{Channel, Effect, EffectSpec};
 use crate::error::{Error, Result};
-use crate::measure::compare::{compare, Overall};
+use crate::measure::compare::{compare_with, Overall};
 use crate::measure::evidence::{
     bins, energy_evidence, fit_classed, voltage_residuals, windows, Classes,
 };
 use crate::measure::fit::warnings_for;
+use crate::measure::lap_compare::Scoring;
 use crate::measure::model::Model;
 use crate::measure::trip::Trip;
 
@@ -51,6 +52,24 @@ pub struct Calibration {
     /// The model with its own effects and the fitted ones (what goes into the file).
     #[serde(skip)]
     pub calibrated: Model,
+}
+
+impl Calibration {
+    /// Scores the nominal `model` and the calibrated one on the training and the test trips,
+    /// with `scoring`'s energy floor (a trip measuring less has no percent error).
+    pub fn score(&mut self, model: &Model, train: &[Trip], test: &[Trip], scoring: &Scoring) {
+        let overall = |m: &Model, trips: &[Trip]| compare_with(m, trips, 1e9, scoring).overall;
+        self.before = overall(model, train);
+        self.after = overall(&self.calibrated, train);
+        (self.test_before, self.test_after) = if test.is_empty() {
+            (None, None)
+        } else {
+            (
+                Some(overall(model, test)),
+                Some(overall(&self.calibrated, test)),
+            )
+        };
+    }
 }
 
 /// The effect `calibrate` fits when none is named: the top significant effect of a diagnosis
@@ -256,28 +275,20 @@ pub fn calibrate_with(
             n_windows
         ));
     }
-    let before = compare(model, train, 1e9).overall;
-    let after = compare(&calibrated, train, 1e9).overall;
-    let (test_before, test_after) = if test.is_empty() {
-        (None, None)
-    } else {
-        (
-            Some(compare(model, test, 1e9).overall),
-            Some(compare(&calibrated, test, 1e9).overall),
-        )
-    };
-    Ok(Calibration {
+    let mut out = Calibration {
         fitted,
         correlation: fit.correlation.clone(),
         warnings,
-        before,
-        after,
-        test_before,
-        test_after,
+        before: Overall::default(),
+        after: Overall::default(),
+        test_before: None,
+        test_after: None,
         rejected,
         specs: kept.iter().map(|(e, v)| EffectSpec::new(*e, v)).collect(),
         calibrated,
-    })
+    };
+    out.score(model, train, test, &Scoring::default());
+    Ok(out)
 }
 
 #[cfg(test)]

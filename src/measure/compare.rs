@@ -38,7 +38,7 @@ pub struct Comparison {
 }
 
 /// Totals over all trips.
-#[derive(Debug, Clone, Copy, Serialize, PartialEq)]
+#[derive(Debug, Clone, Copy, Default, Serialize, PartialEq)]
 pub struct Overall {
     /// Error of the summed energy of all trips [%].
     pub energy_error_pct: f64,
