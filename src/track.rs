@@ -670,15 +670,26 @@ fn heading_from_xy(x: &[f64], y: &[f64]) -> Vec<f64> {
     unwrap_angles(&raw)
 }
 
+/// Earth radius of the local projection [m] (mean radius, IUGG).
+pub const EARTH_RADIUS_M: f64 = 6_371_000.0;
+
+/// A small step of latitude and longitude [°] as (east, north) metres in the local
+/// equirectangular projection about a latitude whose cosine is `cos_lat0`:
+/// e = Δλ·R·cos φ₀, n = Δφ·R (good to well under 1 % over a few kilometres).
+#[inline]
+pub fn east_north_m(dlat_deg: f64, dlon_deg: f64, cos_lat0: f64) -> (f64, f64) {
+    (
+        dlon_deg.to_radians() * EARTH_RADIUS_M * cos_lat0,
+        dlat_deg.to_radians() * EARTH_RADIUS_M,
+    )
+}
+
 fn project_latlon(lat: &[f64], lon: &[f64]) -> (Vec<f64>, Vec<f64>) {
-    const R: f64 = 6_371_000.0;
-    let lat0 = lat[0].to_radians();
-    let x = lon
-        .iter()
-        .map(|l| (l - lon[0]).to_radians() * R * lat0.cos())
-        .collect();
-    let y = lat.iter().map(|l| (l - lat[0]).to_radians() * R).collect();
-    (x, y)
+    let c = lat[0].to_radians().cos();
+    lat.iter()
+        .zip(lon)
+        .map(|(la, lo)| east_north_m(la - lat[0], lo - lon[0], c))
+        .unzip()
 }
 
 #[cfg(test)]

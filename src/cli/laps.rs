@@ -5,7 +5,7 @@ use std::io::Write;
 
 use anyhow::Result;
 use clap::Args;
-use ecotwin::measure::lap_compare::{summarise, LapComparison, LapSummary, Scoring};
+use ecotwin::measure::lap_compare::{summarise, EnergyScore, LapComparison, LapSummary, Scoring};
 use ecotwin::measure::laps::{split_laps, LapMethod, LapSettings, LapSplit};
 use ecotwin::measure::telemetry::Telemetry;
 use serde::Serialize;
@@ -92,6 +92,13 @@ pub fn split(tel: &Telemetry, a: &LapArgs) -> Result<FileLaps> {
     })
 }
 
+/// A scored percent error as `+1.2`, or `-` when it is not scored.
+fn pct(score: &EnergyScore) -> String {
+    score
+        .energy_error_pct
+        .map_or("-".to_string(), |e| format!("{e:+.1}"))
+}
+
 fn opt(v: Option<f64>, w: usize, p: usize) -> String {
     v.map_or(format!("{:>w$}", "-"), |x| format!("{x:>w$.p$}"))
 }
@@ -139,9 +146,7 @@ pub fn print_laps(
             r.energy_measured_j,
             r.energy_model_j,
             r.score.energy_error_j,
-            r.score
-                .energy_error_pct
-                .map_or("-".to_string(), |e| format!("{e:+.1}")),
+            pct(&r.score),
         )?;
         if let Some(p) = &r.partial {
             writeln!(out, "       partial: {p}")?;
@@ -266,9 +271,7 @@ pub fn run_forward_compare(
             r.energy_measured_j,
             r.energy_model_j,
             r.score.energy_error_j,
-            r.score
-                .energy_error_pct
-                .map_or("-".to_string(), |e| format!("{e:+.1}"))
+            pct(&r.score)
         )?;
         for w in &r.score.warnings {
             writeln!(out, "  warning: {}: {w}", r.file)?;
@@ -328,11 +331,6 @@ impl<'a> BeforeAfterLaps<'a> {
     pub fn print(&self, out: &mut dyn Write) -> Result<()> {
         print_splits(self.splits, out)?;
         writeln!(out, "lap  piece                      duration s  distance m  measured J   before J  before %    after J   after %")?;
-        let pct = |r: &LapComparison| {
-            r.score
-                .energy_error_pct
-                .map_or("-".to_string(), |e| format!("{e:+.1}"))
-        };
         for (b, af) in self.before.iter().zip(self.after) {
             writeln!(
                 out,
@@ -343,9 +341,9 @@ impl<'a> BeforeAfterLaps<'a> {
                 b.distance_log_m,
                 b.energy_measured_j,
                 b.energy_model_j,
-                pct(b),
+                pct(&b.score),
                 af.energy_model_j,
-                pct(af)
+                pct(&af.score)
             )?;
             if let Some(p) = &b.partial {
                 writeln!(out, "       partial: {p}")?;

@@ -27,8 +27,6 @@ use crate::measure::telemetry::Telemetry;
 
 /// Below this speed a row is at a standstill [m/s].
 pub const STANDSTILL_BELOW_MPS: f64 = 0.5;
-/// Earth radius of the local projection [m].
-const EARTH_RADIUS_M: f64 = 6_371_000.0;
 
 /// How laps are found.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
@@ -150,12 +148,7 @@ fn local_xy(lat: &[f64], lon: &[f64], origin: (f64, f64)) -> Vec<Option<(f64, f6
         .zip(lon)
         .map(|(&la, &lo)| {
             let fix = la.is_finite() && lo.is_finite() && !(la == 0.0 && lo == 0.0);
-            fix.then(|| {
-                (
-                    (lo - origin.1).to_radians() * EARTH_RADIUS_M * c,
-                    (la - origin.0).to_radians() * EARTH_RADIUS_M,
-                )
-            })
+            fix.then(|| crate::track::east_north_m(la - origin.0, lo - origin.1, c))
         })
         .collect()
 }

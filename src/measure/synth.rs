@@ -78,7 +78,7 @@ use crate::vehicle::body::GRAVITY_MPS2;
 use crate::vehicle::SimpleEv;
 
 /// Earth radius of the local projection [m] (the one [`crate::measure::trip::Trip`] uses).
-pub const EARTH_RADIUS_M: f64 = 6_371_000.0;
+pub use crate::track::EARTH_RADIUS_M;
 /// Integration step of the twin [s] (10 Hz).
 pub const STEP_S: f64 = 0.1;
 /// Distance cell of the route and speed profile [m].

@@ -248,15 +248,15 @@ fn headings(tel: &Telemetry) -> Vec<f64> {
             None => vec![0.0; n],
         };
     };
-    let lat0 = lat[0].to_radians();
+    let cos_lat0 = lat[0].to_radians().cos();
     let mut h = vec![0.0; n];
     let mut last = tel
         .heading_deg
         .as_ref()
         .map_or(0.0, |hd| hd[0].to_radians());
     for k in 0..n - 1 {
-        let dy = (lat[k + 1] - lat[k]).to_radians() * 6_371_000.0;
-        let dx = (lon[k + 1] - lon[k]).to_radians() * 6_371_000.0 * lat0.cos();
+        let (dx, dy) =
+            crate::track::east_north_m(lat[k + 1] - lat[k], lon[k + 1] - lon[k], cos_lat0);
         if dx * dx + dy * dy > 0.25 {
             last = dx.atan2(dy); // compass: 0 = north, π/2 = east
         }
