@@ -157,6 +157,7 @@ pub use telemetry::{
 pub mod calibrate;
 pub mod compare;
 pub mod crossval;
+pub mod curvature;
 pub mod diagnose;
 pub mod evidence;
 pub mod explain;

@@ -69,16 +69,6 @@ pub struct Trip {
     pub mass: TripMass,
 }
 
-fn wrap_pi(a: f64) -> f64 {
-    let two_pi = 2.0 * std::f64::consts::PI;
-    let x = a.rem_euclid(two_pi);
-    if x > std::f64::consts::PI {
-        x - two_pi
-    } else {
-        x
-    }
-}
-
 /// One row of a trip table: the trip's whole mass, or a payload on top of the vehicle's mass.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum TableMass {
@@ -239,33 +229,6 @@ pub fn is_known_load(name: &str) -> bool {
     name.ends_with("_power_w")
 }
 
-/// Heading at each row [rad]: from the positions when logged, else the heading channel.
-fn headings(tel: &Telemetry) -> Vec<f64> {
-    let n = tel.len();
-    let (Some(lat), Some(lon)) = (&tel.lat_deg, &tel.lon_deg) else {
-        return match &tel.heading_deg {
-            Some(hd) => hd.iter().map(|d| d.to_radians()).collect(),
-            None => vec![0.0; n],
-        };
-    };
-    let cos_lat0 = lat[0].to_radians().cos();
-    let mut h = vec![0.0; n];
-    let mut last = tel
-        .heading_deg
-        .as_ref()
-        .map_or(0.0, |hd| hd[0].to_radians());
-    for k in 0..n - 1 {
-        let (dx, dy) =
-            crate::track::east_north_m(lat[k + 1] - lat[k], lon[k + 1] - lon[k], cos_lat0);
-        if dx * dx + dy * dy > 0.25 {
-            last = dx.atan2(dy); // compass: 0 = north, π/2 = east
-        }
-        h[k] = last;
-    }
-    h[n - 1] = last;
-    h
-}
-
 impl Trip {
     /// Builds the intervals of a (corrected) log for `model` (its nominal mass unless the
     /// log has a `mass_kg` channel), with every `*_power_w` extra channel in `known_loads`
@@ -278,7 +241,6 @@ impl Trip {
                 tel.name
             )));
         }
-        let heading = headings(tel);
         let elev = tel.elevation_m.clone().unwrap_or_else(|| vec![0.0; n]);
         let mean = |c: &[f64], k: usize| 0.5 * (c[k] + c[k + 1]);
         let loads: Vec<&Vec<f64>> = known_loads
@@ -302,9 +264,6 @@ impl Trip {
                 elev[k + 1] - elev[k],
                 tel.mass_kg.as_ref().map_or(mass.kg(), |m| mean(m, k)),
             );
-            let dpsi = wrap_pi(heading[k + 1] - heading[k]);
-            iv.heading = Heading::compass_rad(heading[k] + 0.5 * dpsi);
-            iv.curvature_1pm = if iv.ds_m > 0.5 { dpsi / iv.ds_m } else { 0.0 };
             iv.ambient_c = tel.ambient_temp_c.as_ref().map_or(20.0, |t| mean(t, k));
             iv.battery_temp_c = battery_temp.map_or(iv.ambient_c, |t| mean(t, k));
             iv.known_aux_w = loads.iter().map(|c| mean(c, k).max(0.0)).sum();
@@ -314,7 +273,14 @@ impl Trip {
             s_start.push(s);
             s += iv.ds_m;
         }
-        smooth_curvature(&mut intervals, 10.0);
+        let ds: Vec<f64> = intervals.iter().map(|iv| iv.ds_m).collect();
+        let v: Vec<f64> = intervals.iter().map(|iv| iv.speed_mps).collect();
+        let path = crate::measure::curvature::path_curvature(tel, &ds, &v);
+        for (k, iv) in intervals.iter_mut().enumerate() {
+            iv.heading = Heading::compass_rad(path.heading_mid_rad[k]);
+            iv.curvature_1pm = path.curvature_1pm[k];
+            iv.curvature_noise_sq_1pm2 = path.noise_sq_1pm2[k];
+        }
         let mean_pair =
             |c: &Option<Vec<f64>>| c.as_ref().map(|v| (0..n - 1).map(|k| mean(v, k)).collect());
         let current: Option<Vec<f64>> = mean_pair(&tel.battery_current_a);
@@ -407,37 +373,6 @@ impl Trip {
         let m = self.model_voltage_v(model)?;
         let r: Vec<f64> = v.iter().zip(&m).map(|(a, b)| a - b).collect();
         Some(r.windows(2).map(|w| w[1] - w[0]).collect())
-    }
-}
-
-/// Gaussian smoothing of the curvature over distance (σ in metres).
-fn smooth_curvature(iv: &mut [Interval], sigma_m: f64) {
-    let n = iv.len();
-    let mut s = Vec::with_capacity(n);
-    let mut acc = 0.0;
-    for i in iv.iter() {
-        s.push(acc + 0.5 * i.ds_m);
-        acc += i.ds_m;
-    }
-    let k: Vec<f64> = iv.iter().map(|i| i.curvature_1pm).collect();
-    let w: Vec<f64> = iv.iter().map(|i| i.ds_m).collect();
-    let mut lo = 0;
-    for j in 0..n {
-        while s[j] - s[lo] > 3.0 * sigma_m {
-            lo += 1;
-        }
-        let (mut num, mut den) = (0.0, 0.0);
-        let mut m = lo;
-        while m < n && s[m] - s[j] <= 3.0 * sigma_m {
-            let u = (s[m] - s[j]) / sigma_m;
-            let g = (-0.5 * u * u).exp() * w[m];
-            num += g * k[m];
-            den += g;
-            m += 1;
-        }
-        if den > 0.0 {
-            iv[j].curvature_1pm = num / den;
-        }
     }
 }
 

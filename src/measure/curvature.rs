@@ -1,0 +1,314 @@
+//! Heading and path curvature of a logged trip, and an estimate of κ² that sensor noise does
+//! not inflate (docs/measurement.md §2, "Curvature").
+//!
+//! Heading. From the positions when they are logged (the course of each step between two
+//! fixes, ψ = atan2(Δeast, Δnorth), held while the fixes are less than 0.5 m apart), else from
+//! the heading channel (whose zero resets the corrections have bridged,
+//! [`crate::measure::corrections`], step 2).
+//!
+//! Curvature. Interval k runs from row k to row k + 1; its curvature is
+//! κ_k = wrap(ψ_k+1 − ψ_k) / Δs_k, then Gaussian-smoothed over distance (σ = 10 m, weights
+//! ∝ exp(−u²/2)·Δs, u = Δs-distance / σ, cut at 3σ).
+//!
+//! κ² for the cornering drag. The drag c·(m·v²·κ)² needs κ², and a noisy estimate
+//! κ̂ = κ + n gives E[κ̂²] = κ² + Var n: heading noise adds to κ² on every straight, where
+//! v⁴ is largest, and the fitted drag comes out low in proportion (the fit attributes the
+//! true cornering loss to a signature that is too large). When a log has two independent
+//! sources of the heading — the GNSS positions and a course channel — the product of their
+//! two smoothed curvatures has the mean E[(κ + n₁)(κ + n₂)] = κ² for independent zero-mean
+//! n₁, n₂ (the cross-spectrum estimate of a signal's power from two sensors; Bendat &
+//! Piersol, *Random Data*, 4th ed. 2010, §9.1). The excess κ̂² − κ̂₁·κ̂₂ is stored as the
+//! interval's `curvature_noise_sq_1pm2`, which the cornering drag subtracts. The product is
+//! used only when the two sources agree — their smoothed curvatures correlate with r ≥ 0.2
+//! over the moving intervals, which a channel that does not follow the path (stuck, another
+//! convention, another vehicle) does not reach — otherwise the excess is 0 and κ̂² is used as
+//! it is. Position noise of a metre at 1 Hz keeps r near 0.3–0.7 for two good sources; with
+//! smooth positions it is 0.98–0.99.
+
+use crate::measure::telemetry::Telemetry;
+
+/// Gaussian smoothing length of the curvature [m].
+pub const SMOOTHING_SIGMA_M: f64 = 10.0;
+/// Least correlation of the two curvature estimates for their product to be used.
+pub const MIN_AGREEMENT: f64 = 0.2;
+/// Least speed [m/s] of an interval counted in the agreement of the two sources.
+const MOVING_MPS: f64 = 1.0;
+
+/// Angle wrapped into (−π, π].
+pub fn wrap_pi(a: f64) -> f64 {
+    let two_pi = 2.0 * std::f64::consts::PI;
+    let x = a.rem_euclid(two_pi);
+    if x > std::f64::consts::PI {
+        x - two_pi
+    } else {
+        x
+    }
+}
+
+/// The curvature of each interval of a trip.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PathCurvature {
+    /// Compass heading at the middle of each interval [rad].
+    pub heading_mid_rad: Vec<f64>,
+    /// Smoothed curvature κ̂ [1/m].
+    pub curvature_1pm: Vec<f64>,
+    /// The part of κ̂² that is noise, κ̂² − κ̂₁·κ̂₂ [1/m²] (0 with one heading source).
+    pub noise_sq_1pm2: Vec<f64>,
+    /// Whether the two-source product was used.
+    pub two_sources: bool,
+    /// Correlation of the two sources' curvatures over the moving intervals (None with one
+    /// source).
+    pub agreement: Option<f64>,
+}
+
+/// Heading at each row [rad] from the positions, or `None` when the log has none.
+fn position_headings(tel: &Telemetry) -> Option<Vec<f64>> {
+    let (lat, lon) = (tel.lat_deg.as_ref()?, tel.lon_deg.as_ref()?);
+    let n = tel.len();
+    let cos_lat0 = lat[0].to_radians().cos();
+    let mut h = vec![0.0; n];
+    let mut last = tel
+        .heading_deg
+        .as_ref()
+        .map_or(0.0, |hd| hd[0].to_radians());
+    for k in 0..n - 1 {
+        let (dx, dy) =
+            crate::track::east_north_m(lat[k + 1] - lat[k], lon[k + 1] - lon[k], cos_lat0);
+        if dx * dx + dy * dy > 0.25 {
+            last = dx.atan2(dy); // compass: 0 = north, π/2 = east
+        }
+        h[k] = last;
+    }
+    h[n - 1] = last;
+    Some(h)
+}
+
+/// Heading at each row [rad] from the heading channel, or `None`.
+fn channel_headings(tel: &Telemetry) -> Option<Vec<f64>> {
+    Some(
+        tel.heading_deg
+            .as_ref()?
+            .iter()
+            .map(|d| d.to_radians())
+            .collect(),
+    )
+}
+
+/// Raw curvature Δψ/Δs of each interval [1/m] (0 over less than 0.5 m).
+fn raw_curvature(heading: &[f64], ds_m: &[f64]) -> Vec<f64> {
+    ds_m.iter()
+        .enumerate()
+        .map(|(k, &ds)| {
+            if ds > 0.5 {
+                wrap_pi(heading[k + 1] - heading[k]) / ds
+            } else {
+                0.0
+            }
+        })
+        .collect()
+}
+
+/// Gaussian smoothing of per-interval values over distance (σ in metres).
+fn smooth_over_distance(k: &[f64], ds_m: &[f64], sigma_m: f64) -> Vec<f64> {
+    let n = k.len();
+    let mut s = Vec::with_capacity(n);
+    let mut acc = 0.0;
+    for &d in ds_m {
+        s.push(acc + 0.5 * d);
+        acc += d;
+    }
+    let mut out = k.to_vec();
+    let mut lo = 0;
+    for j in 0..n {
+        while s[j] - s[lo] > 3.0 * sigma_m {
+            lo += 1;
+        }
+        let (mut num, mut den) = (0.0, 0.0);
+        let mut m = lo;
+        while m < n && s[m] - s[j] <= 3.0 * sigma_m {
+            let u = (s[m] - s[j]) / sigma_m;
+            let g = (-0.5 * u * u).exp() * ds_m[m];
+            num += g * k[m];
+            den += g;
+            m += 1;
+        }
+        if den > 0.0 {
+            out[j] = num / den;
+        }
+    }
+    out
+}
+
+/// Pearson correlation of `a` and `b` over the entries where `keep` holds (0 when either is
+/// constant there).
+fn correlation(a: &[f64], b: &[f64], keep: impl Fn(usize) -> bool) -> f64 {
+    let idx: Vec<usize> = (0..a.len()).filter(|&i| keep(i)).collect();
+    let n = idx.len() as f64;
+    if idx.len() < 3 {
+        return 0.0;
+    }
+    let ma = idx.iter().map(|&i| a[i]).sum::<f64>() / n;
+    let mb = idx.iter().map(|&i| b[i]).sum::<f64>() / n;
+    let (mut sab, mut saa, mut sbb) = (0.0, 0.0, 0.0);
+    for &i in &idx {
+        let (x, y) = (a[i] - ma, b[i] - mb);
+        sab += x * y;
+        saa += x * x;
+        sbb += y * y;
+    }
+    if saa > 0.0 && sbb > 0.0 {
+        sab / (saa * sbb).sqrt()
+    } else {
+        0.0
+    }
+}
+
+/// The heading and curvature of the intervals of `tel`, whose lengths are `ds_m` and mean
+/// speeds `speed_mps` (one fewer than the rows).
+pub fn path_curvature(tel: &Telemetry, ds_m: &[f64], speed_mps: &[f64]) -> PathCurvature {
+    let n = tel.len();
+    let from_positions = position_headings(tel);
+    let from_channel = channel_headings(tel);
+    let heading = from_positions
+        .clone()
+        .or_else(|| from_channel.clone())
+        .unwrap_or_else(|| vec![0.0; n]);
+    let heading_mid_rad = (0..n - 1)
+        .map(|k| heading[k] + 0.5 * wrap_pi(heading[k + 1] - heading[k]))
+        .collect();
+    let smooth = |h: &[f64]| smooth_over_distance(&raw_curvature(h, ds_m), ds_m, SMOOTHING_SIGMA_M);
+    let curvature_1pm = smooth(&heading);
+    let second = match (&from_positions, &from_channel) {
+        (Some(_), Some(ch)) => Some(smooth(ch)),
+        _ => None,
+    };
+    let agreement = second
+        .as_ref()
+        .map(|k2| correlation(&curvature_1pm, k2, |i| speed_mps[i] >= MOVING_MPS));
+    let agree = agreement.is_some_and(|r| r >= MIN_AGREEMENT);
+    let noise_sq_1pm2 = match (&second, agree) {
+        (Some(k2), true) => curvature_1pm
+            .iter()
+            .zip(k2)
+            .map(|(k1, k2)| k1 * k1 - k1 * k2)
+            .collect(),
+        _ => vec![0.0; n - 1],
+    };
+    PathCurvature {
+        heading_mid_rad,
+        curvature_1pm,
+        noise_sq_1pm2,
+        two_sources: agree,
+        agreement,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A drive at 10 m/s: 1 km straight, then 1 km on a circle of radius 50 m, logged at 1 Hz
+    /// with white position noise of `pos_sd_m` per axis and heading noise of `hdg_sd_deg`.
+    fn noisy_drive(pos_sd_m: f64, hdg_sd_deg: f64, seed: u64) -> (Telemetry, Vec<f64>) {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+        // a standard normal deviate (Box–Muller)
+        let normal = |rng: &mut rand_chacha::ChaCha8Rng| {
+            let (u1, u2): (f64, f64) = (1.0 - rng.gen::<f64>(), rng.gen());
+            (-2.0 * u1.ln()).sqrt() * (2.0 * std::f64::consts::PI * u2).cos()
+        };
+        let (v, r, n) = (10.0, 50.0, 201);
+        let (mut lat, mut lon, mut head) = (vec![], vec![], vec![]);
+        let lat0: f64 = 48.0;
+        let cos0 = lat0.to_radians().cos();
+        for k in 0..n {
+            let s = v * k as f64;
+            // heading ψ (compass, 0 = north); the circle turns left
+            let (e, nn, psi) = if s <= 1000.0 {
+                (0.0, s, 0.0)
+            } else {
+                let a = (s - 1000.0) / r;
+                (-r * (1.0 - a.cos()), 1000.0 + r * a.sin(), -a)
+            };
+            let (e, nn) = (
+                e + pos_sd_m * normal(&mut rng),
+                nn + pos_sd_m * normal(&mut rng),
+            );
+            lat.push(lat0 + (nn / crate::track::EARTH_RADIUS_M).to_degrees());
+            lon.push((e / (crate::track::EARTH_RADIUS_M * cos0)).to_degrees());
+            let h = (psi.to_degrees() + hdg_sd_deg * normal(&mut rng)).rem_euclid(360.0);
+            head.push(h);
+        }
+        let mut tel = Telemetry::new("t", (0..n).map(|k| k as f64).collect(), vec![v; n]).unwrap();
+        tel.lat_deg = Some(lat);
+        tel.lon_deg = Some(lon);
+        tel.heading_deg = Some(head);
+        (tel, vec![v; n - 1])
+    }
+
+    /// Mean of κ̂² and of κ̂² − n² over the straight (intervals 5..95) and the circle
+    /// (intervals 105..195), over a few seeds.
+    fn means(pos_sd_m: f64, two_sources: bool) -> [f64; 4] {
+        let mut m = [0.0; 4];
+        let seeds = 20u32;
+        for seed in 0..u64::from(seeds) {
+            let (mut tel, v) = noisy_drive(pos_sd_m, 1.0, seed);
+            if !two_sources {
+                tel.heading_deg = None;
+            }
+            let ds = vec![10.0; v.len()];
+            let p = path_curvature(&tel, &ds, &v);
+            assert_eq!(p.two_sources, two_sources);
+            for (i, range) in [(0, 5..95), (2, 105..195)] {
+                let len = range.len() as f64 * f64::from(seeds);
+                for k in range {
+                    let k2 = p.curvature_1pm[k] * p.curvature_1pm[k];
+                    m[i] += k2 / len;
+                    m[i + 1] += (k2 - p.noise_sq_1pm2[k]) / len;
+                }
+            }
+        }
+        m
+    }
+
+    #[test]
+    fn two_heading_sources_take_the_noise_out_of_the_squared_curvature() {
+        let true_k2 = 1.0 / (50.0f64 * 50.0);
+        // positions alone (2 m of white noise per fix, 10 m apart): the noise adds about
+        // 0.16·κ² on the straight and in the circle
+        let [straight, _, circle, _] = means(2.0, false);
+        assert!(
+            straight > 0.1 * true_k2,
+            "noise on the straight {straight:e}"
+        );
+        assert!(
+            circle > 1.1 * true_k2,
+            "circle {circle:e} against {true_k2:e}"
+        );
+        // with the heading channel as a second source, the excess is gone
+        let [_, straight2, _, circle2] = means(2.0, true);
+        assert!(straight2.abs() < 0.01 * true_k2, "straight {straight2:e}");
+        assert!(
+            (circle2 / true_k2 - 1.0).abs() < 0.05,
+            "circle {circle2:e} against {true_k2:e}"
+        );
+    }
+
+    #[test]
+    fn sources_that_disagree_are_not_multiplied() {
+        let (mut tel, v) = noisy_drive(0.3, 1.0, 1);
+        // a heading channel that is stuck at one value does not follow the path
+        tel.heading_deg = Some(vec![123.0; tel.len()]);
+        let p = path_curvature(&tel, &vec![10.0; v.len()], &v);
+        assert!(!p.two_sources);
+        assert!(p.noise_sq_1pm2.iter().all(|&x| x == 0.0));
+    }
+
+    #[test]
+    fn smoothing_keeps_a_constant_curvature() {
+        let ds = vec![7.0; 50];
+        let k = vec![0.02; 50];
+        let s = smooth_over_distance(&k, &ds, SMOOTHING_SIGMA_M);
+        assert!(s.iter().all(|x| (x - 0.02).abs() < 1e-15));
+    }
+}
