@@ -269,6 +269,58 @@ fn explain_names_the_hidden_effect_and_stops() {
     assert!(stopped.starts_with("nothing significant"), "{stopped}");
 }
 
+/// `explain --plot DIR` draws the table as a figure: a bar per step for the training trips
+/// and one for the held-out trips, labelled with the effect added, and the fitted sizes
+/// under the bars.
+#[test]
+fn explain_draws_its_steps() {
+    let dir = tempfile::tempdir().unwrap();
+    let trips = synth(dir.path(), "aux", &["extra_w=1500"], 3, 11);
+    let v = dir.path().join("vehicle.json");
+    let plot = dir.path().join("fig");
+    let out = dir.path().join("x.toml");
+    let (ok, stdout, stderr) = ecotwin(&with_trips(
+        &["explain", "--vehicle", v.to_str().unwrap()],
+        &trips,
+        &[
+            "--test",
+            "3",
+            "--out",
+            out.to_str().unwrap(),
+            "--plot",
+            plot.to_str().unwrap(),
+        ],
+    ));
+    assert!(ok, "{stderr}");
+    assert!(stdout.contains("figure: "), "{stdout}");
+    let svg = std::fs::read_to_string(plot.join("explain-steps.svg")).unwrap();
+    assert!(plot.join("explain-steps.png").is_file());
+    for label in [
+        "0: as given",
+        "1: + aux",
+        "training trips",
+        "held-out trips",
+    ] {
+        assert!(svg.contains(label), "`{label}` missing from the figure");
+    }
+    let note = svg
+        .lines()
+        .find(|l| l.contains("class=\"note\""))
+        .expect("a note line");
+    assert!(
+        note.contains("step 1: aux fitted") && note.contains("extra_w = "),
+        "{note}"
+    );
+    // two steps (as given, + aux): two bars in each group, the error falling
+    for group in ["training trips", "held-out trips"] {
+        let path = svg
+            .lines()
+            .find(|l| l.contains(&format!("data-series=\"{group}")))
+            .unwrap_or_else(|| panic!("no {group} bars"));
+        assert_eq!(path.matches('Z').count(), 2, "{path}");
+    }
+}
+
 /// `calibrate --cv loo`: every trip is held out in turn, the effect is chosen and fitted on the
 /// others, and the held-out errors and their mean are reported; it refuses `--test`.
 #[test]

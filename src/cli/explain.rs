@@ -41,8 +41,14 @@ pub fn run_explain(a: &ExplainArgs, out: &mut dyn Write) -> Result<()> {
     let mut files = Staged::new();
     files.write(&a.out, vehicle_toml(&e.model, &added)?.as_bytes())?;
     let json = super::json("explanation", &e)?;
+    let figure = match &a.common.plot {
+        Some(dir) => Some(steps_figure(&mut files, &e, dir)?),
+        None => None,
+    };
     files.commit()?;
-    super::report::record_measure(&a.common, "explain", &e, &[&a.out])?;
+    let mut outputs: Vec<&std::path::Path> = vec![&a.out];
+    outputs.extend(figure.as_deref());
+    super::report::record_measure(&a.common, "explain", &e, &outputs)?;
     if a.common.json {
         writeln!(out, "{json}")?;
         return Ok(());
@@ -63,19 +69,7 @@ pub fn run_explain(a: &ExplainArgs, out: &mut dyn Write) -> Result<()> {
         test_of(&e.start_test)
     )?;
     for (k, s) in e.steps.iter().enumerate() {
-        let own: Vec<String> = s
-            .fitted
-            .iter()
-            .filter(|f| f.effect == s.effect)
-            .map(|f| {
-                let sd = if f.uncertainty.is_finite() {
-                    num(f.uncertainty)
-                } else {
-                    "inf".into()
-                };
-                format!("{} = {} ± {sd}", f.parameter, num(f.value))
-            })
-            .collect();
+        let own = own_fits(s);
         writeln!(
             out,
             "{:<5} {:<20} {:<46} {:>14.2}  {:>14}",
@@ -91,5 +85,71 @@ pub fn run_explain(a: &ExplainArgs, out: &mut dyn Write) -> Result<()> {
     }
     writeln!(out, "stopped: {}", e.stopped)?;
     writeln!(out, "vehicle: {}", a.out.display())?;
+    if let Some(f) = &figure {
+        writeln!(out, "figure: {}", f.display())?;
+    }
     print_notes(&l, out)
+}
+
+/// Stages the figure of the steps (`explain-steps.svg`/`.png` in `dir`): the training and
+/// held-out errors after each step, the bars labelled with the effect added.
+fn steps_figure(
+    files: &mut Staged,
+    e: &ecotwin::measure::explain::Explanation,
+    dir: &std::path::Path,
+) -> Result<PathBuf> {
+    let test = |o: &Option<ecotwin::measure::compare::Overall>| {
+        o.map_or(f64::NAN, |o| o.mean_abs_trip_error_pct)
+    };
+    let mut notes = Vec::new();
+    let mut rows = vec![(
+        "0: as given".to_string(),
+        e.start_train.mean_abs_trip_error_pct,
+        test(&e.start_test),
+    )];
+    for (k, s) in e.steps.iter().enumerate() {
+        rows.push((
+            format!("{}: + {}", k + 1, s.effect),
+            s.train.mean_abs_trip_error_pct,
+            test(&s.test),
+        ));
+        notes.push(format!(
+            "step {}: {} fitted (± 1 sd): {}",
+            k + 1,
+            s.effect,
+            own_fits(s).join(", ")
+        ));
+    }
+    let fig = ecotwin::plot::explain_steps(
+        &rows,
+        &notes,
+        &format!(
+            "explain: {} step(s); stopped: {}",
+            e.steps.len(),
+            short(&e.stopped)
+        ),
+    )?;
+    super::measure_plots::save(files, &fig, dir, "explain-steps")
+}
+
+/// The first clause of a stop reason, for a figure title.
+fn short(reason: &str) -> &str {
+    reason.split([':', ';']).next().unwrap_or(reason).trim()
+}
+
+/// The fitted values of the effect a step added, `name = value ± sd` (`inf` when not
+/// determined).
+fn own_fits(s: &ecotwin::measure::explain::Step) -> Vec<String> {
+    s.fitted
+        .iter()
+        .filter(|f| f.effect == s.effect)
+        .map(|f| {
+            let sd = if f.uncertainty.is_finite() {
+                num(f.uncertainty)
+            } else {
+                "inf".into()
+            };
+            format!("{} = {} ± {sd}", f.parameter, num(f.value))
+        })
+        .collect()
 }

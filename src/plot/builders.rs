@@ -204,6 +204,44 @@ pub fn before_after(trips: &[(String, f64, f64)], title: &str) -> Result<Figure>
     Ok(figure)
 }
 
+/// The steps of `explain` as grouped bars: for each step (the model as given, then each
+/// effect added) the mean |trip energy error| \[%\] on the training trips and, when some are
+/// held out, on the test trips. `steps` is (label, train %, test % or NaN when none);
+/// `notes` are printed under the bars (the fitted size of each step's effect).
+pub fn explain_steps(
+    steps: &[(String, f64, f64)],
+    notes: &[String],
+    title: &str,
+) -> Result<Figure> {
+    if steps.is_empty() {
+        return Err(Error::InvalidTable {
+            context: format!("plot `{title}`"),
+            message: "no step to draw".into(),
+        });
+    }
+    let train: Vec<f64> = steps.iter().map(|s| s.1).collect();
+    let test: Vec<f64> = steps.iter().map(|s| s.2).collect();
+    let mut groups =
+        vec![BarGroup::new("training trips (fitted on)", &train).with_colour(MEASURED)];
+    if test.iter().any(|v| v.is_finite()) {
+        groups.push(BarGroup::new("held-out trips (never fitted on)", &test).with_colour(MODEL));
+    }
+    let figure = Figure::new(title)
+        .with_panel(
+            Panel::bars(
+                Axis::new("step: effect added", ""),
+                Axis::new("mean |trip energy error|", "%"),
+                steps.iter().map(|s| s.0.clone()).collect(),
+                groups,
+            )
+            .with_title("The error after each step"),
+        )
+        .with_size(960, 440 + super::NOTE_LINE_PX * notes.len().min(100) as u32);
+    let figure = notes.iter().fold(figure, |f, n| f.with_note(n.clone()));
+    figure.validate()?;
+    Ok(figure)
+}
+
 /// One lap for [`lap_comparison`]: (label, distance \[m\], speed \[m/s\], throttle \[0–1\]).
 pub type LapRun = (String, Vec<f64>, Vec<f64>, Vec<f64>);
 

@@ -52,7 +52,9 @@ use std::path::Path;
 
 use crate::error::{Error, Result};
 
-pub use builders::{before_after, lap_comparison, measured_vs_model, residual_by_regime, LapRun};
+pub use builders::{
+    before_after, explain_steps, lap_comparison, measured_vs_model, residual_by_regime, LapRun,
+};
 pub use pareto::{pareto_front, ObjectiveAxis};
 pub use run::run_over_time;
 pub(crate) use text::escape;
@@ -342,6 +344,8 @@ impl Panel {
 pub const SIZE_RANGE_PX: (u32, u32) = (240, 8192);
 /// Smallest panel height \[px\]: below it, tick labels collide.
 pub const MIN_PANEL_HEIGHT_PX: u32 = 140;
+/// Height of one line of a figure's notes \[px\].
+pub const NOTE_LINE_PX: u32 = 18;
 
 /// A titled stack of panels, drawn one above the other at the same width.
 #[derive(Debug, Clone, PartialEq)]
@@ -353,6 +357,9 @@ pub struct Figure {
     /// Height \[px\]. Default (`None`): 60 + 300 per panel.
     pub height_px: Option<u32>,
     pub panels: Vec<Panel>,
+    /// Lines of text under the panels (a caption, e.g. the fitted values behind the bars);
+    /// each is cut with `…` if it is wider than the figure.
+    pub notes: Vec<String>,
 }
 
 impl Figure {
@@ -363,7 +370,14 @@ impl Figure {
             width_px: 960,
             height_px: None,
             panels: Vec::new(),
+            notes: Vec::new(),
         }
+    }
+
+    /// Adds a line of text under the panels.
+    pub fn with_note(mut self, line: impl Into<String>) -> Self {
+        self.notes.push(line.into());
+        self
     }
 
     /// Adds a panel at the bottom.
@@ -403,15 +417,20 @@ impl Figure {
         if self.panels.is_empty() {
             return Err(table_err(&context, "the figure has no panel"));
         }
-        let per_panel = (h.saturating_sub(60)) / self.panels.len() as u32;
+        let notes_px = u32::try_from(self.notes.len())
+            .unwrap_or(u32::MAX)
+            .saturating_mul(NOTE_LINE_PX);
+        let per_panel = (h.saturating_sub(60).saturating_sub(notes_px)) / self.panels.len() as u32;
         if per_panel < MIN_PANEL_HEIGHT_PX {
             return Err(Error::param(
                 &context,
                 "height_px",
                 f64::from(h),
                 format!(
-                    "expected at least 60 + {MIN_PANEL_HEIGHT_PX} px per panel for {} panels",
-                    self.panels.len()
+                    "expected at least 60 + {MIN_PANEL_HEIGHT_PX} px per panel for {} panels \
+                     and {NOTE_LINE_PX} px per line of notes ({})",
+                    self.panels.len(),
+                    self.notes.len()
                 ),
             ));
         }

@@ -16,6 +16,8 @@ const LEGEND_SIZE: f64 = 13.0;
 const VALUE_SIZE: f64 = 11.0;
 /// Space between the canvas edge and the y-axis title \[px\].
 const PAD: f64 = 14.0;
+/// Height of one line of a figure's notes \[px\].
+const NOTE_LINE: f64 = super::NOTE_LINE_PX as f64;
 /// Space right of the plot area, for the last x tick label \[px\].
 const RIGHT_PAD: f64 = 30.0;
 const TICK_LEN: f64 = 5.0;
@@ -178,7 +180,12 @@ pub(crate) fn render(fig: &Figure) -> String {
         );
     }
     let n = fig.panels.len().max(1) as f64;
-    let panel_h = ((h - title_h - 4.0) / n).max(1.0);
+    let notes_h = if fig.notes.is_empty() {
+        0.0
+    } else {
+        NOTE_LINE * fig.notes.len() as f64 + 8.0
+    };
+    let panel_h = ((h - title_h - 4.0 - notes_h) / n).max(1.0);
     let plot_right = w - RIGHT_PAD;
 
     // The left margin depends on the y tick labels, which depend on the plot height, which
@@ -214,6 +221,15 @@ pub(crate) fn render(fig: &Figure) -> String {
         (left - TICK_LEN - 12.0 - widest_y - 0.24 * AXIS_SIZE).max(PAD + 0.76 * AXIS_SIZE);
     for (i, (panel, plan)) in fig.panels.iter().zip(&plans).enumerate() {
         draw_panel(&mut out, i, panel, plan, left, title_x, plot_right);
+    }
+    for (k, line) in fig.notes.iter().enumerate() {
+        let (line, size) = fit(line, TICK_SIZE, w - 2.0 * PAD);
+        let _ = writeln!(
+            out,
+            r#"<text class="note" x="{PAD:.1}" y="{:.1}" font-size="{size:.1}">{}</text>"#,
+            h - notes_h + NOTE_LINE * (k as f64 + 0.8),
+            escape(&line)
+        );
     }
     out.push_str("</svg>\n");
     out
