@@ -53,6 +53,11 @@ impl<'a> Rows<'a> {
     /// slice of the text is valid UTF-8.
     fn next_start(&mut self) -> Option<(usize, usize)> {
         let bytes = self.text.as_bytes();
+        // the common case first: a line that starts with a digit holds data
+        if bytes.get(self.start).is_some_and(u8::is_ascii_digit) {
+            self.line_no += 1;
+            return Some((self.line_no, self.start));
+        }
         while self.start < bytes.len() {
             let start = self.start;
             self.line_no += 1;
@@ -127,42 +132,103 @@ const POW10: [f64; 23] = [
     1e17, 1e18, 1e19, 1e20, 1e21, 1e22,
 ];
 
+/// The plain decimal at the start of `bytes` — an optional sign, digits and at most one `.` —
+/// as (its value when it has 1 to 15 digits, its length in bytes). With at most 15 digits
+/// the mantissa is an exact integer and the power of ten is exact, so their quotient is the
+/// correctly rounded value (Clinger's fast path); longer digit strings give `None`.
+#[inline]
+fn plain_decimal_prefix(bytes: &[u8]) -> (Option<f64>, usize) {
+    let (neg, sign_len) = match bytes.first() {
+        Some(b'-') => (true, 1),
+        Some(b'+') => (false, 1),
+        _ => (false, 0),
+    };
+    let mut mantissa: u64 = 0;
+    let mut point = None;
+    let mut j = sign_len;
+    while let Some(&b) = bytes.get(j) {
+        let digit = b.wrapping_sub(b'0');
+        if digit < 10 {
+            // wraps only past 19 digits, which are refused below
+            mantissa = mantissa.wrapping_mul(10).wrapping_add(u64::from(digit));
+        } else if b == b'.' && point.is_none() {
+            point = Some(j);
+        } else {
+            break;
+        }
+        j += 1;
+    }
+    let n_digits = j - sign_len - usize::from(point.is_some());
+    if !(1..=15).contains(&n_digits) {
+        return (None, j);
+    }
+    let frac_digits = point.map_or(0, |p| j - 1 - p);
+    let v = mantissa as f64 / POW10[frac_digits];
+    (Some(if neg { -v } else { v }), j)
+}
+
 /// Parses a number cell. Plain decimals of up to 15 digits (`-12.375`, `0`, `1369`) take
-/// Clinger's fast path — an exact integer mantissa divided by an exact power of ten is
-/// correctly rounded — and everything else (exponents, `inf`, long digit strings) goes to
-/// the standard library's parser, so the result is always the correctly rounded value.
+/// Clinger's fast path ([`plain_decimal_prefix`]) and everything else (exponents, `inf`,
+/// long digit strings) goes to the standard library's parser, so the result is always the
+/// correctly rounded value.
 #[inline]
 pub fn parse_f64(cell: &[u8]) -> Option<f64> {
-    let (neg, body) = match cell {
-        [b'-', rest @ ..] => (true, rest),
-        [b'+', rest @ ..] => (false, rest),
-        _ => (false, cell),
-    };
-    // a plain decimal has at most 15 digits and one point: at most 16 bytes, so the mantissa
-    // (< 10^16) cannot overflow while it is read
-    if body.len() <= 16 {
-        let mut mantissa: u64 = 0;
-        let mut point = None;
-        let mut plain = true;
-        for (i, &b) in body.iter().enumerate() {
-            let digit = b.wrapping_sub(b'0');
-            if digit < 10 {
-                mantissa = mantissa * 10 + u64::from(digit);
-            } else if b == b'.' && point.is_none() {
-                point = Some(i);
-            } else {
-                plain = false;
-                break;
+    match plain_decimal_prefix(cell) {
+        (Some(v), used) if used == cell.len() => Some(v),
+        _ => std::str::from_utf8(cell).ok()?.parse().ok(),
+    }
+}
+
+/// Most columns the one-pass row reader ([`plain_row`]) holds at once.
+const PLAIN_ROW_COLUMNS: usize = 8;
+
+/// Reads the row at `start` when it is plain: every wanted cell a plain decimal of 1 to 15
+/// digits (no blanks, quotes or exponents) ending at the delimiter or the line's end (`\n`,
+/// `\r\n` or the text's end). Returns the values by column slot and the offset of the row's
+/// end (for [`Rows::done`]); `None` sends the row to the general reader, which gives the
+/// same values for a plain row (a trimmed, unquoted cell through [`parse_f64`]) and the
+/// error for a bad one. The delimiter must not be a byte of a number.
+#[inline]
+fn plain_row(
+    bytes: &[u8],
+    start: usize,
+    delim: u8,
+    slot_of: &[Option<usize>],
+) -> Option<([f64; PLAIN_ROW_COLUMNS], usize)> {
+    let mut values = [0.0; PLAIN_ROW_COLUMNS];
+    let mut j = start;
+    for (col, slot) in slot_of.iter().enumerate() {
+        match slot {
+            Some(slot) => {
+                let (v, used) = plain_decimal_prefix(&bytes[j..]);
+                values[*slot] = v?;
+                j += used;
+            }
+            // a cell that is not read is only split
+            None => {
+                while bytes.get(j).is_some_and(|&c| c != delim && c != b'\n') {
+                    j += 1;
+                }
             }
         }
-        let n_digits = body.len() - usize::from(point.is_some());
-        if plain && (1..=15).contains(&n_digits) {
-            let frac_digits = point.map_or(0, |p| body.len() - 1 - p);
-            let v = mantissa as f64 / POW10[frac_digits];
-            return Some(if neg { -v } else { v });
+        let last = col + 1 == slot_of.len();
+        match bytes.get(j) {
+            Some(&c) if c == delim && !last => j += 1,
+            // the rest of the line past the last wanted cell is not read
+            Some(&c) if c == delim => {
+                return Some((
+                    values,
+                    memchr::memchr(b'\n', &bytes[j..]).map_or(bytes.len(), |e| j + e),
+                ));
+            }
+            Some(b'\r') if last && matches!(bytes.get(j + 1), None | Some(b'\n')) => {
+                return Some((values, j + 1));
+            }
+            None | Some(b'\n') if last => return Some((values, j)),
+            _ => return None,
         }
     }
-    std::str::from_utf8(cell).ok()?.parse().ok()
+    None
 }
 
 impl NumericCsv {
@@ -178,6 +244,19 @@ impl NumericCsv {
         required: &[&str],
         optional: &[&str],
         expected: &str,
+    ) -> Result<Self> {
+        Self::parse_rows(path, text, delimiter, (required, optional), expected, true)
+    }
+
+    /// [`NumericCsv::parse`]; `plain_rows` lets plain rows take the one-pass reader
+    /// [`plain_row`] (off only in the test that checks both readers agree).
+    fn parse_rows(
+        path: &Path,
+        text: &str,
+        delimiter: char,
+        (required, optional): (&[&str], &[&str]),
+        expected: &str,
+        plain_rows: bool,
     ) -> Result<Self> {
         let mut rows = Rows::new(text);
         let Some((header_no, header_line)) = rows.next_line() else {
@@ -238,6 +317,10 @@ impl NumericCsv {
         let bytes = text.as_bytes();
         // cells past the last wanted one are not split
         let n_cells = last_wanted.map_or(0, |l| l + 1);
+        let plain_rows = plain_rows
+            && n_cells > 0
+            && columns.len() <= PLAIN_ROW_COLUMNS
+            && !(delim.is_ascii_digit() || matches!(delim, b'.' | b'+' | b'-' | b'\r' | b'\n'));
         while let Some((line_no, start)) = rows.next_start() {
             if lines.len() == MAX_ROWS {
                 return Err(Error::TooLarge {
@@ -247,6 +330,16 @@ impl NumericCsv {
                     limit: MAX_ROWS,
                     hint: "split the file".into(),
                 });
+            }
+            if plain_rows {
+                if let Some((values, end)) = plain_row(bytes, start, delim, &slot_of[..n_cells]) {
+                    for ((_, column), v) in columns.iter_mut().zip(values) {
+                        column.push(v);
+                    }
+                    rows.done(end);
+                    lines.push(line_no);
+                    continue;
+                }
             }
             let bad = |idx: usize, message: String| Error::BadValue {
                 path: path.into(),
@@ -482,6 +575,92 @@ mod tests {
         for bad in ["", "-", ".", "1.2.3", "1,5", "abc", "--1"] {
             assert_eq!(parse_f64(bad.as_bytes()), bad.parse().ok(), "{bad}");
         }
+    }
+
+    #[test]
+    fn the_plain_row_reader_agrees_with_the_general_one() {
+        // random tables of plain and awkward cells: blanks, quotes, \r\n, exponents, empty
+        // and short rows, comments, long digit strings, non-numbers; the same values, lines
+        // and errors either way
+        let cells = [
+            "0",
+            "12.5",
+            "-3",
+            "1369",
+            ".5",
+            "5.",
+            "+7",
+            "-0",
+            "1e3",
+            " 4",
+            "\"6\"",
+            "",
+            "1234567890123456",
+            "123456789012345",
+            "x",
+            "2.5\r",
+            "-",
+            "0.000001",
+            "7 ",
+        ];
+        let ends = ["\n", "\r\n", "\n\n", "\n# note\n", ",\n", ",9\n"];
+        let mut state: u64 = 0x2545_F491_4F6C_DD1D;
+        let mut next = |m: usize| {
+            state = state
+                .wrapping_mul(6_364_136_223_846_793_005)
+                .wrapping_add(1_442_695_040_888_963_407);
+            (state >> 33) as usize % m
+        };
+        let (mut read_ok, mut refused) = (0, 0);
+        for case in 0..3000 {
+            let header = ["a,b\n", "c,a,b\n", "a,c,b,d\n", "b,a\r\n"][case % 4];
+            let n_cols = header.split(',').count();
+            let mut text = header.to_string();
+            for _ in 0..1 + next(5) {
+                let n = if next(8) == 0 {
+                    1 + next(n_cols)
+                } else {
+                    n_cols
+                };
+                let row: Vec<&str> = (0..n)
+                    .map(|_| {
+                        if next(3) == 0 {
+                            cells[next(cells.len())]
+                        } else {
+                            cells[next(4)]
+                        }
+                    })
+                    .collect();
+                text += &row.join(",");
+                text += ends[next(ends.len())];
+            }
+            if next(4) == 0 {
+                text.pop(); // no newline at the end
+            }
+            let read = |plain| {
+                NumericCsv::parse_rows(
+                    Path::new("t.csv"),
+                    &text,
+                    ',',
+                    (&["a"], &["b"]),
+                    "a, b",
+                    plain,
+                )
+                .map(|c| (c.columns, c.lines))
+                .map_err(|e| e.to_string())
+            };
+            let (fast, general) = (read(true), read(false));
+            assert_eq!(format!("{fast:?}"), format!("{general:?}"), "{text:?}");
+            if fast.is_ok() {
+                plain_ok += 1
+            } else {
+                general_only += 1
+            }
+        }
+        assert!(
+            plain_ok > 100 && general_only > 100,
+            "{plain_ok} {general_only}"
+        );
     }
 
     #[test]
