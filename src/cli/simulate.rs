@@ -88,7 +88,7 @@ pub fn run(args: &SimulateArgs, out: &mut dyn Write) -> Result<()> {
             0.0,
             10_000.0,
         )?;
-        let trace = load_cycle(cycle)?.smoothed(args.speed_smoothing_s);
+        let trace = load_cycle(cycle)?.into_smoothed(args.speed_smoothing_s);
         let road = match &args.track {
             Some(t) => Some(super::load_track(t)?),
             None => trace.road(args.elevation_smoothing_m)?,

@@ -51,6 +51,7 @@ impl<'a> Rows<'a> {
     /// are skipped — and returns its (1-based number, byte offset). The caller reads the line
     /// and then calls [`Rows::done`] with its end. Lines are cut at ASCII bytes, so every
     /// slice of the text is valid UTF-8.
+    #[inline]
     fn next_start(&mut self) -> Option<(usize, usize)> {
         let bytes = self.text.as_bytes();
         // the common case first: a line that starts with a digit holds data
@@ -571,6 +572,21 @@ mod tests {
             let std: Option<f64> = c.parse().ok();
             let fast = parse_f64(c.as_bytes());
             assert_eq!(fast.map(f64::to_bits), std.map(f64::to_bits), "{c}");
+            // inside a longer text (eight bytes at a time), the prefix ends where the cell does
+            let end = [",", "\n", ".5", "x", "\r\n"][next(5) as usize];
+            let in_text = format!("{c}{end}0123456789,0123456789");
+            let (v, used) = plain_decimal_prefix(in_text.as_bytes());
+            let plain = std.filter(|_| {
+                c.trim_start_matches('-')
+                    .chars()
+                    .filter(char::is_ascii_digit)
+                    .count()
+                    <= 15
+            });
+            if end != ".5" || c.contains('.') {
+                assert_eq!(used, c.len(), "{in_text:?}");
+                assert_eq!(v.map(f64::to_bits), plain.map(f64::to_bits), "{in_text:?}");
+            }
         }
         for bad in ["", "-", ".", "1.2.3", "1,5", "abc", "--1"] {
             assert_eq!(parse_f64(bad.as_bytes()), bad.parse().ok(), "{bad}");
@@ -652,15 +668,12 @@ mod tests {
             let (fast, general) = (read(true), read(false));
             assert_eq!(format!("{fast:?}"), format!("{general:?}"), "{text:?}");
             if fast.is_ok() {
-                plain_ok += 1
+                read_ok += 1
             } else {
-                general_only += 1
+                refused += 1
             }
         }
-        assert!(
-            plain_ok > 100 && general_only > 100,
-            "{plain_ok} {general_only}"
-        );
+        assert!(read_ok > 100 && refused > 100, "{read_ok} {refused}");
     }
 
     #[test]

@@ -142,17 +142,25 @@ impl SpeedTrace {
 
     /// Cumulative distance at each sample (trapezoid) [m].
     pub fn distance_m(&self) -> Vec<f64> {
-        let mut d = Vec::with_capacity(self.time_s.len());
+        self.distances_m().collect()
+    }
+
+    /// Distance at the last sample (the last of [`SpeedTrace::distance_m`]) [m].
+    pub fn total_distance_m(&self) -> Option<f64> {
+        self.distances_m().last()
+    }
+
+    /// The cumulative distance at each sample, in order (trapezoid) [m].
+    fn distances_m(&self) -> impl Iterator<Item = f64> + '_ {
         let mut s = 0.0;
-        for i in 0..self.time_s.len() {
+        (0..self.time_s.len()).map(move |i| {
             if i > 0 {
                 s += 0.5
                     * (self.speed_mps[i] + self.speed_mps[i - 1])
                     * (self.time_s[i] - self.time_s[i - 1]);
             }
-            d.push(s);
-        }
-        d
+            s
+        })
     }
 
     /// The road implied by the logged elevation, smoothed over `smoothing_m` of distance
@@ -187,7 +195,7 @@ impl SpeedTrace {
 
     /// Speed smoothed by a Gaussian kernel of `sigma_s` seconds (±3σ), for noisy logs.
     pub fn smoothed(&self, sigma_s: f64) -> SpeedTrace {
-        if sigma_s <= 0.0 || self.time_s.len() < 3 {
+        if !self.smooths(sigma_s) {
             return self.clone();
         }
         let n = self.time_s.len();
@@ -209,6 +217,20 @@ impl SpeedTrace {
             out.speed_mps[i] = v_sum / w_sum;
         }
         out
+    }
+
+    /// [`SpeedTrace::smoothed`], taking the trace: no copy when nothing is smoothed.
+    pub fn into_smoothed(self, sigma_s: f64) -> SpeedTrace {
+        if self.smooths(sigma_s) {
+            self.smoothed(sigma_s)
+        } else {
+            self
+        }
+    }
+
+    /// Whether a smoothing of `sigma_s` changes the trace at all.
+    fn smooths(&self, sigma_s: f64) -> bool {
+        sigma_s > 0.0 && self.time_s.len() >= 3
     }
 }
 
@@ -235,7 +257,7 @@ pub fn simulate_backward(
     let road = match road {
         Some(r) => r,
         None => {
-            flat = Track::flat("flat", trace.distance_m().last().copied().unwrap_or(1.0));
+            flat = Track::flat("flat", trace.total_distance_m().unwrap_or(1.0));
             &flat
         }
     };
@@ -253,18 +275,20 @@ fn intervals<'a>(
     mass_kg: f64,
 ) -> impl Iterator<Item = (usize, Interval)> + 'a {
     let mut s = 0.0;
+    // the road at the interval's start: where the previous interval ended (one lookup each)
+    let mut p0 = road.at(s);
     (0..trace.time_s.len() - 1).map(move |k| {
         let dt = trace.time_s[k + 1] - trace.time_s[k];
         let (v0, v1) = (trace.speed_mps[k], trace.speed_mps[k + 1]);
-        let p0 = road.at(s);
         let ds = 0.5 * (v0 + v1) * dt;
-        let dh = road.elevation_m(s + ds) - p0.elevation_m;
         s += ds;
+        let p1 = road.at(s);
         let iv = Interval {
             curvature_1pm: p0.curvature_1pm,
             trip_time_s: trace.time_s[k] + 0.5 * dt - trace.time_s[0],
-            ..Interval::from_speeds(dt, v0, v1, dh, mass_kg)
+            ..Interval::from_speeds(dt, v0, v1, p1.elevation_m - p0.elevation_m, mass_kg)
         };
+        p0 = p1;
         (k, iv)
     })
 }
