@@ -79,8 +79,13 @@ pub fn parse_toml<T: serde::de::DeserializeOwned>(
 
 /// A one-line TOML error message with the line number of the offending key.
 pub fn toml_message(e: &toml::de::Error, text: &str) -> String {
-    let msg = e.message().trim().replace('\n', " ");
-    match e.span() {
+    toml_message_at(e.message(), e.span(), text)
+}
+
+/// [`toml_message`] from an error's message and byte span in `text`.
+pub fn toml_message_at(message: &str, span: Option<std::ops::Range<usize>>, text: &str) -> String {
+    let msg = message.trim().replace('\n', " ");
+    match span {
         Some(span) => {
             let line = text[..span.start.min(text.len())].matches('\n').count() + 1;
             format!("line {line}: {msg}")

@@ -25,6 +25,7 @@ use serde::Deserialize;
 
 use crate::error::{Error, Result};
 pub use crate::io::toml_message;
+use crate::io::toml_message_at;
 pub use drivetrain::Drivetrain;
 pub use pmsm_ev::{PmsmEv, PmsmEvParams};
 pub use sem_car::{SemCar, SemCarParams};
@@ -94,44 +95,42 @@ impl Vehicle {
                 expected: "a vehicle (keys `name`, `kind` and the component tables)".into(),
             });
         }
-        #[derive(Deserialize)]
-        struct Probe {
-            kind: Option<String>,
-            motor: Option<toml::Value>,
-        }
-        let probe: Probe = toml::from_str(text).map_err(|e| Error::Parse {
+        let parse_error = |e: toml_edit::de::Error| Error::Parse {
             path: path.into(),
-            message: toml_message(&e, text),
-        })?;
-        let ctx = path.display().to_string();
-        let kind = probe.kind.unwrap_or_else(|| {
-            if probe.motor.is_some() {
+            message: toml_message_at(e.message(), e.span(), text),
+        };
+        // the document is parsed once: its `kind` (or a `motor` table) picks the type it
+        // is then read as
+        let doc = toml_edit::ImDocument::parse(text).map_err(|e| parse_error(e.into()))?;
+        let kind = match doc.get("kind") {
+            None => None,
+            Some(k) => match k.as_str() {
+                Some(k) => Some(k.to_string()),
+                // not a string: serde names the type found, as for any other key
+                None => return Err(Self::kind_type_error(path, text)),
+            },
+        };
+        let kind = kind.unwrap_or_else(|| {
+            if doc.contains_key("motor") {
                 "sem_car".into()
             } else {
                 "simple_ev".into()
             }
         });
+        let de = toml_edit::de::Deserializer::from(doc);
+        let ctx = path.display().to_string();
         match kind.as_str() {
             "sem_car" => {
-                let p: SemCarParams = toml::from_str(text).map_err(|e| Error::Parse {
-                    path: path.into(),
-                    message: toml_message(&e, text),
-                })?;
+                let p = SemCarParams::deserialize(de).map_err(parse_error)?;
                 Ok(Vehicle::SemCar(Box::new(SemCar::new(p, &ctx)?)))
             }
             "simple_ev" => {
-                let p: SimpleEv = toml::from_str(text).map_err(|e| Error::Parse {
-                    path: path.into(),
-                    message: toml_message(&e, text),
-                })?;
+                let p = SimpleEv::deserialize(de).map_err(parse_error)?;
                 p.validate(&ctx)?;
                 Ok(Vehicle::SimpleEv(p))
             }
             "pmsm_ev" => {
-                let p: PmsmEvParams = toml::from_str(text).map_err(|e| Error::Parse {
-                    path: path.into(),
-                    message: toml_message(&e, text),
-                })?;
+                let p = PmsmEvParams::deserialize(de).map_err(parse_error)?;
                 Ok(Vehicle::PmsmEv(Box::new(PmsmEv::new(p, &ctx)?)))
             }
             other => Err(Error::Parse {
@@ -140,6 +139,23 @@ impl Vehicle {
                     "key `kind` = \"{other}\": expected \"sem_car\", \"simple_ev\" or \"pmsm_ev\""
                 ),
             }),
+        }
+    }
+
+    /// The error of a `kind` that is not a string, in serde's words (the type found, the line).
+    fn kind_type_error(path: &Path, text: &str) -> Error {
+        #[derive(Deserialize)]
+        struct Kind {
+            #[allow(dead_code)] // read only for its type error
+            kind: String,
+        }
+        let message = match toml::from_str::<Kind>(text) {
+            Err(e) => toml_message(&e, text),
+            Ok(_) => "key `kind`: expected a string".into(),
+        };
+        Error::Parse {
+            path: path.into(),
+            message,
         }
     }
 
