@@ -447,7 +447,8 @@ impl Track {
     }
 
     /// Road properties at distance `s_m` from the start (laps wrap on closed tracks).
-    #[inline]
+    /// Inlined always: a caller that reads one property computes only that one.
+    #[inline(always)]
     pub fn at(&self, s_m: f64) -> TrackPoint {
         let n = self.elevation_m.len();
         let nf = n as f64;

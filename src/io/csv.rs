@@ -133,6 +133,41 @@ const POW10: [f64; 23] = [
     1e17, 1e18, 1e19, 1e20, 1e21, 1e22,
 ];
 
+/// Eight bytes of `bytes` from `j`, the first in the lowest byte (SWAR: eight bytes per step).
+#[inline]
+fn word_at(bytes: &[u8], j: usize) -> Option<u64> {
+    let w: &[u8; 8] = bytes.get(j..j + 8)?.try_into().ok()?;
+    Some(u64::from_le_bytes(*w))
+}
+
+const ONES: u64 = 0x0101_0101_0101_0101;
+const HIGHS: u64 = 0x8080_8080_8080_8080;
+
+/// The high bit of each byte of `w` that equals `b` (exact up to the first such byte, which
+/// is all the callers read).
+#[inline]
+fn bytes_equal(w: u64, b: u8) -> u64 {
+    let x = w ^ (ONES * u64::from(b));
+    x.wrapping_sub(ONES) & !x & HIGHS
+}
+
+/// The offset of the first `delim` or `\n` in `bytes` from `j`, or the text's end: where a
+/// cell that is not read ends.
+#[inline]
+fn cell_end(bytes: &[u8], mut j: usize, delim: u8) -> usize {
+    while let Some(w) = word_at(bytes, j) {
+        let hits = bytes_equal(w, delim) | bytes_equal(w, b'\n');
+        if hits != 0 {
+            return j + (hits.trailing_zeros() / 8) as usize;
+        }
+        j += 8;
+    }
+    while bytes.get(j).is_some_and(|&c| c != delim && c != b'\n') {
+        j += 1;
+    }
+    j
+}
+
 /// The plain decimal at the start of `bytes` — an optional sign, digits and at most one `.` —
 /// as (its value when it has 1 to 15 digits, its length in bytes). With at most 15 digits
 /// the mantissa is an exact integer and the power of ten is exact, so their quotient is the
@@ -206,11 +241,7 @@ fn plain_row(
                 j += used;
             }
             // a cell that is not read is only split
-            None => {
-                while bytes.get(j).is_some_and(|&c| c != delim && c != b'\n') {
-                    j += 1;
-                }
-            }
+            None => j = cell_end(bytes, j, delim),
         }
         let last = col + 1 == slot_of.len();
         match bytes.get(j) {
@@ -674,6 +705,33 @@ mod tests {
             }
         }
         assert!(read_ok > 100 && refused > 100, "{read_ok} {refused}");
+    }
+
+    #[test]
+    fn a_cell_ends_at_the_first_delimiter_or_newline_eight_bytes_at_a_time() {
+        // bytes next to the delimiter's and the newline's values (a borrow in the word trick
+        // would flag them), high bytes and zeros
+        let alphabet = [
+            b',', b'\n', b'-', b'+', b'\x0b', b'\t', 0, 0x80, 0xAC, b'1', b';',
+        ];
+        let mut state: u64 = 0x0123_4567_89AB_CDEF;
+        for _ in 0..20_000 {
+            state = state
+                .wrapping_mul(6_364_136_223_846_793_005)
+                .wrapping_add(1_442_695_040_888_963_407);
+            let len = (state >> 59) as usize + 1;
+            let bytes: Vec<u8> = (0..len)
+                .map(|k| alphabet[((state >> (2 * k % 56)) % alphabet.len() as u64) as usize])
+                .collect();
+            for delim in [b',', b';', b'\t'] {
+                for j in 0..=len {
+                    let naive = (j..len)
+                        .find(|&i| bytes[i] == delim || bytes[i] == b'\n')
+                        .unwrap_or(len);
+                    assert_eq!(cell_end(&bytes, j, delim), naive, "{bytes:?} from {j}");
+                }
+            }
+        }
     }
 
     #[test]
