@@ -15,10 +15,12 @@
 //! v⁴ is largest, and the fitted drag comes out low in proportion (the fit attributes the
 //! true cornering loss to a signature that is too large). When a log has two independent
 //! sources of the heading — the GNSS positions and a course channel — the product of their
-//! two smoothed curvatures has the mean E[(κ + n₁)(κ + n₂)] = κ² for independent zero-mean
-//! n₁, n₂ (the cross-spectrum estimate of a signal's power from two sensors; Bendat &
-//! Piersol, *Random Data*, 4th ed. 2010, §9.1). The excess κ̂² − κ̂₁·κ̂₂ is stored as the
-//! interval's `curvature_noise_sq_1pm2`, which the cornering drag subtracts. The product is
+//! two curvatures has the mean E[(κ + n₁)(κ + n₂)] = κ² for independent zero-mean n₁, n₂
+//! (the cross-spectrum estimate of a signal's power from two sensors; Bendat & Piersol,
+//! *Random Data*, 4th ed. 2010, §9.1). As the noise no longer biases it, the two are
+//! smoothed over only σ = 3 m ([`PRODUCT_SIGMA_M`]), which keeps sharp turns sharp. The
+//! excess κ̂² − κ̂₁·κ̂₂ (κ̂ at 10 m) is stored as the interval's `curvature_noise_sq_1pm2`,
+//! which the cornering drag subtracts. The product is
 //! used only when the two sources agree — their smoothed curvatures correlate with r ≥ 0.2
 //! over the moving intervals, which a channel that does not follow the path (stuck, another
 //! convention, another vehicle) does not reach — otherwise the excess is 0 and κ̂² is used as
@@ -29,6 +31,11 @@ use crate::measure::telemetry::Telemetry;
 
 /// Gaussian smoothing length of the curvature [m].
 pub const SMOOTHING_SIGMA_M: f64 = 10.0;
+/// Gaussian smoothing length of the two curvatures whose product estimates κ² [m]: below
+/// the step of a 1 Hz log at urban speeds (5–15 m), so a junction turn of 15–25 m radius
+/// (25–40 m of arc) is not spread into the faster road around it. Noise needs no smoothing
+/// here, as it does not bias the product.
+pub const PRODUCT_SIGMA_M: f64 = 3.0;
 /// Least correlation of the two curvature estimates for their product to be used.
 pub const MIN_AGREEMENT: f64 = 0.2;
 /// Least speed [m/s] of an interval counted in the agreement of the two sources.
@@ -52,7 +59,8 @@ pub struct PathCurvature {
     pub heading_mid_rad: Vec<f64>,
     /// Smoothed curvature κ̂ [1/m].
     pub curvature_1pm: Vec<f64>,
-    /// The part of κ̂² that is noise, κ̂² − κ̂₁·κ̂₂ [1/m²] (0 with one heading source).
+    /// The part of κ̂² that is noise (and smoothing), κ̂² − κ̂₁·κ̂₂ [1/m²], κ̂₁ and κ̂₂ the two
+    /// sources at [`PRODUCT_SIGMA_M`] (0 with one heading source).
     pub noise_sq_1pm2: Vec<f64>,
     /// Whether the two-source product was used.
     pub two_sources: bool,
@@ -186,12 +194,17 @@ pub fn path_curvature(tel: &Telemetry, ds_m: &[f64], speed_mps: &[f64]) -> PathC
         .as_ref()
         .map(|k2| correlation(&curvature_1pm, k2, |i| speed_mps[i] >= MOVING_MPS));
     let agree = agreement.is_some_and(|r| r >= MIN_AGREEMENT);
-    let noise_sq_1pm2 = match (&second, agree) {
-        (Some(k2), true) => curvature_1pm
-            .iter()
-            .zip(k2)
-            .map(|(k1, k2)| k1 * k1 - k1 * k2)
-            .collect(),
+    let noise_sq_1pm2 = match (&from_positions, &from_channel, agree) {
+        (Some(hp), Some(hc), true) => {
+            let fine =
+                |h: &[f64]| smooth_over_distance(&raw_curvature(h, ds_m), ds_m, PRODUCT_SIGMA_M);
+            let (k1, k2) = (fine(hp), fine(hc));
+            curvature_1pm
+                .iter()
+                .zip(k1.iter().zip(&k2))
+                .map(|(k, (a, b))| k * k - a * b)
+                .collect()
+        }
         _ => vec![0.0; n - 1],
     };
     PathCurvature {
