@@ -359,6 +359,14 @@ pub trait Effect: Sync + Send {
     fn candidate(&self) -> bool {
         true
     }
+    /// Simpler effects of the catalogue that this one holds as a special case (the road
+    /// load's f1·v is a speed-proportional rolling resistance). The diagnosis names the
+    /// simpler one unless this one beats it by as much as any effect must beat the nominal
+    /// model (the significance ΔBIC, 10 by default): two extra parameters must earn their
+    /// place against the nested model as the nested model did against none (default: none).
+    fn contains(&self) -> &'static [&'static str] {
+        &[]
+    }
     /// The kinds of vehicle the effect applies to (default: the simple EV only).
     fn applies_to(&self, kind: ModelKind) -> bool {
         kind == ModelKind::SimpleEv

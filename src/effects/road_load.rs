@@ -21,6 +21,10 @@ impl Effect for RoadLoad {
     fn signature(&self) -> &'static str {
         "residual force a smooth quadratic in speed, the same in every direction"
     }
+    /// f1·v is `crr_speed`, and on a SEM car f0 is `rolling` and f2 is `aero`.
+    fn contains(&self) -> &'static [&'static str] {
+        &["crr_speed", "rolling", "aero"]
+    }
     fn params(&self) -> Vec<Param> {
         vec![
             Param::new("f0_n", 0.0, 5_000.0, 200.0, 50.0),

@@ -354,6 +354,7 @@ pub fn diagnose(model: &Model, trips: &[Trip], settings: &DiagnoseSettings) -> D
             .then(b.delta_bic.total_cmp(&a.delta_bic))
             .then(b.explained_fraction.total_cmp(&a.explained_fraction))
     });
+    let nested_over = prefer_nested(&mut out, settings.min_delta_bic);
     let top = out.iter().find(|c| c.significant).map(|c| c.name.clone());
     let verdict = match out.iter().find(|c| c.significant) {
         Some(c) => {
@@ -363,10 +364,20 @@ pub fn diagnose(model: &Model, trips: &[Trip], settings: &DiagnoseSettings) -> D
                 100.0 * c.explained_fraction,
                 c.explanation
             );
+            if !v.ends_with('.') {
+                v.push('.');
+            }
+            if let Some((general, bic)) = &nested_over {
+                v.push_str(&format!(
+                    " Note: {general} fits slightly better (ΔBIC {bic:.1} against {:.1}) but contains {} as a special case, and its extra parameters do not beat it by the significance margin of {:.0}.",
+                    c.delta_bic, c.name, settings.min_delta_bic
+                ));
+            }
             // a runner-up within 2 of ΔBIC is not distinguishable (Kass & Raftery)
             if let Some(r) = out
                 .iter()
                 .filter(|o| o.significant && o.name != c.name && o.channel == c.channel)
+                .filter(|o| nested_over.as_ref().is_none_or(|(g, _)| *g != o.name))
                 .find(|o| c.delta_bic - o.delta_bic < 2.0)
             {
                 v.push_str(&format!(
@@ -393,5 +404,78 @@ pub fn diagnose(model: &Model, trips: &[Trip], settings: &DiagnoseSettings) -> D
         verdict,
         windows: ev0.residual_j.len(),
         baseline_mean_abs_trip_error_pct: baseline,
+    }
+}
+
+/// Moves a nested effect ahead of the more general one that contains it
+/// ([`Effect::contains`]) when the general one is first but better by no more than `margin`
+/// of ΔBIC (both significant, the same channel): the extension is a model comparison of its
+/// own, nested against general, and must be significant as any effect must be. Returns the
+/// general effect's (name, ΔBIC) when it was moved behind.
+fn prefer_nested(out: &mut [Candidate], margin: f64) -> Option<(String, f64)> {
+    let first = out.iter().position(|c| c.significant)?;
+    let general = &out[first];
+    let contains = REGISTRY
+        .iter()
+        .find(|e| e.name() == general.name)
+        .map_or(&[][..], |e| e.contains());
+    let nested = out.iter().position(|o| {
+        o.significant
+            && o.channel == general.channel
+            && contains.contains(&o.name.as_str())
+            && general.delta_bic - o.delta_bic <= margin
+    })?;
+    let moved = (general.name.clone(), general.delta_bic);
+    out[first..=nested].rotate_right(1);
+    Some(moved)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn candidate(name: &str, delta_bic: f64) -> Candidate {
+        Candidate {
+            name: name.into(),
+            channel: Channel::Energy,
+            explained_fraction: 0.9,
+            significant: true,
+            delta_bic,
+            parameters: BTreeMap::new(),
+            uncertainty: BTreeMap::new(),
+            explanation: String::new(),
+            mean_abs_trip_error_pct: 1.0,
+            warnings: Vec::new(),
+            only_implausible: false,
+            values: Vec::new(),
+        }
+    }
+
+    fn names(out: &[Candidate]) -> Vec<&str> {
+        out.iter().map(|c| c.name.as_str()).collect()
+    }
+
+    #[test]
+    fn a_nested_effect_is_named_unless_the_general_one_beats_it_by_the_margin() {
+        // road load better by 7.4: not by the margin of 10, so crr_speed is named
+        let mut out = vec![
+            candidate("road_load", 305.8),
+            candidate("drive_efficiency", 100.0),
+            candidate("crr_speed", 298.4),
+        ];
+        let moved = prefer_nested(&mut out, 10.0);
+        assert_eq!(moved, Some(("road_load".into(), 305.8)));
+        assert_eq!(names(&out), ["crr_speed", "road_load", "drive_efficiency"]);
+        // better by 12: the road load's extra parameters earn their place
+        let mut out = vec![candidate("road_load", 310.4), candidate("crr_speed", 298.4)];
+        assert_eq!(prefer_nested(&mut out, 10.0), None);
+        assert_eq!(names(&out), ["road_load", "crr_speed"]);
+        // not nested: the order stays
+        let mut out = vec![candidate("payload", 305.8), candidate("crr_speed", 300.0)];
+        assert_eq!(prefer_nested(&mut out, 10.0), None);
+        // a nested candidate that is not significant is not moved up
+        let mut out = vec![candidate("road_load", 305.8), candidate("crr_speed", 300.0)];
+        out[1].significant = false;
+        assert_eq!(prefer_nested(&mut out, 10.0), None);
     }
 }
