@@ -6,7 +6,8 @@
 # DATA_DIR defaults to ../shared/data/hidden-effects-dev-v2 (case_NN/ with vehicle.json and
 # trip_KK.csv, answers/case_NN.json); sets written by tools/hidden-gen/generate.py have the same
 # layout. For each case it runs the loop as a user would: diagnose, calibrate the top effect
-# (default choice), diagnose the calibrated vehicle, ... until nothing is significant (at most 3
+# (default choice: the step is named by what calibrate fitted), diagnose the calibrated
+# vehicle, ... until nothing is significant (at most 3
 # steps), and prints the effects named at each step, the mean |trip energy error| after each
 # step, the answer key and the fitted sizes against the answer. The answer keys are read only
 # here, to score; nothing in the tool reads them.
@@ -98,10 +99,14 @@ def score_case(case_dir, tmp):
             errs.append(d["baseline_mean_abs_trip_error_pct"])
             if not d["top"]:
                 break
-            named.append(d["top"])
             out = os.path.join(tmp, f"{name}-{step}.toml")
-            cals.append(run(["calibrate", "--vehicle", vehicle, "--telemetry", *trips,
-                             "--out", out, "--json"]))
+            cal = run(["calibrate", "--vehicle", vehicle, "--telemetry", *trips,
+                       "--out", out, "--json"])
+            # the step is what calibrate's default choice fitted (it may weigh an energy
+            # effect against a voltage-only pick of the diagnosis), else the diagnosis' top
+            choice = cal.get("default_choice") or {}
+            named.append(choice.get("effect") or d["top"])
+            cals.append(cal)
             vehicle = out
     except ToolError as e:
         # scored as far as the loop got; the failure is printed with the case

@@ -7,7 +7,7 @@ use anyhow::{bail, Result};
 use clap::Args;
 use ecotwin::effects::{self, Effect};
 use ecotwin::io::staged::Staged;
-use ecotwin::measure::calibrate::{calibrate_with, OwnEffects};
+use ecotwin::measure::calibrate::{calibrate_trips, OwnEffects, TripPayloadPrior};
 use ecotwin::measure::compare::compare_with;
 use ecotwin::measure::corrections::{self, Corrections};
 use ecotwin::measure::diagnose::{diagnose, DiagnoseSettings};
@@ -82,6 +82,11 @@ pub struct CalibrateArgs {
     /// but one, for every trip, and prints the held-out errors and their mean.
     #[arg(long, value_parser = ["loo"])]
     pub cv: Option<String>,
+    /// Fit a payload per training trip (a trip-level parameter, kept apart from the global
+    /// effects) with a Gaussian prior N(0, SD²) around the vehicle's mass [kg]; trips whose
+    /// mass is logged or in --trip-table keep it, test and held-out trips carry none.
+    #[arg(long, value_name = "SD_KG")]
+    pub trip_payload_sd_kg: Option<f64>,
 }
 
 pub(super) fn load_mapping(a: &MeasureArgs) -> Result<Option<Mapping>> {
@@ -538,6 +543,10 @@ struct CalibrateOut<'a> {
     test_after: Option<ecotwin::measure::compare::Overall>,
     vehicle_file: &'a Path,
     cross_validation: Option<&'a ecotwin::measure::crossval::CrossValidation>,
+    /// The payload fitted per training trip (`--trip-payload-sd-kg`; empty otherwise).
+    trip_payloads: &'a [ecotwin::measure::calibrate::TripPayload],
+    /// How the effect was chosen when none was named (`null` when `--effects` named them).
+    default_choice: Option<&'a ecotwin::measure::choice::DefaultChoice>,
     laps: Option<super::laps::BeforeAfterLaps<'a>>,
 }
 
@@ -625,20 +634,23 @@ pub fn run_calibrate(a: &CalibrateArgs, out: &mut dyn Write) -> Result<()> {
     let l = load(&a.common)?;
     let (train, test) = split_trips(&l.trips, &a.test)?;
     // the default choice sees the training trips only: a test trip never influences what is fitted
-    let names: Vec<String> = if a.effects.is_empty() {
+    let choice = a.effects.is_empty().then(|| {
         let settings = DiagnoseSettings {
             window_s: a.common.window_s,
             ..DiagnoseSettings::default()
         };
-        match ecotwin::measure::calibrate::default_choice(&l.model, &train, &settings) {
-            Ok(name) => vec![name],
-            Err(verdict) => bail!(
-                "on the {} training trip(s): {verdict}; name effects to fit anyway with --effects",
-                train.len()
+        ecotwin::measure::choice::choose_default(&l.model, &train, &settings)
+    });
+    let names: Vec<String> = match &choice {
+        Some(c) => match &c.effect {
+            Some(name) => vec![name.clone()],
+            None => bail!(
+                "on the {} training trip(s): {}; name effects to fit anyway with --effects",
+                train.len(),
+                c.reason
             ),
-        }
-    } else {
-        a.effects.clone()
+        },
+        None => a.effects.clone(),
     };
     let effects: Vec<&'static dyn Effect> = names
         .iter()
@@ -649,7 +661,25 @@ pub fn run_calibrate(a: &CalibrateArgs, out: &mut dyn Write) -> Result<()> {
     } else {
         OwnEffects::Refit
     };
-    let mut cal = calibrate_with(&l.model, &effects, &train, &test, a.common.window_s, own)?;
+    let payload = match a.trip_payload_sd_kg {
+        Some(sd) if !(sd.is_finite() && sd > 0.0) => {
+            bail!("--trip-payload-sd-kg {sd}: expected a positive standard deviation in kg")
+        }
+        Some(sd) => Some(TripPayloadPrior {
+            mean_kg: 0.0,
+            sd_kg: sd,
+        }),
+        None => None,
+    };
+    let mut cal = calibrate_trips(
+        &l.model,
+        &effects,
+        &train,
+        &test,
+        a.common.window_s,
+        own,
+        payload,
+    )?;
     // scored with this run's energy floor (--min-scored-energy-j)
     cal.score(&l.model, &train, &test, &l.scoring);
     let cv = match a.cv {
@@ -664,7 +694,7 @@ pub fn run_calibrate(a: &CalibrateArgs, out: &mut dyn Write) -> Result<()> {
                 ..DiagnoseSettings::default()
             };
             Some(ecotwin::measure::crossval::leave_one_trip_out(
-                &l.model, &named, &l.trips, &settings, own,
+                &l.model, &named, &l.trips, &settings, own, payload,
             )?)
         }
         None => None,
@@ -728,6 +758,8 @@ pub fn run_calibrate(a: &CalibrateArgs, out: &mut dyn Write) -> Result<()> {
         test_after: cal.test_after,
         vehicle_file: &a.out,
         cross_validation: cv.as_ref(),
+        trip_payloads: &cal.trip_payloads,
+        default_choice: choice.as_ref(),
         laps: (!l.laps.is_empty())
             .then(|| super::laps::BeforeAfterLaps::new(&l.laps, &laps_before, &laps_after)),
     };
@@ -737,6 +769,9 @@ pub fn run_calibrate(a: &CalibrateArgs, out: &mut dyn Write) -> Result<()> {
     if a.common.json {
         writeln!(out, "{json}")?;
         return Ok(());
+    }
+    if let Some(c) = &choice {
+        writeln!(out, "default choice: {}", c.reason)?;
     }
     writeln!(out, "fitted on {} trip(s):", train.len())?;
     for f in &cal.fitted {
@@ -753,6 +788,20 @@ pub fn run_calibrate(a: &CalibrateArgs, out: &mut dyn Write) -> Result<()> {
             num(f.lower),
             num(f.upper)
         )?;
+    }
+    if !cal.trip_payloads.is_empty() {
+        writeln!(
+            out,
+            "payload per training trip (a trip-level parameter, prior 0 ± {} kg; not in the vehicle file):",
+            num(a.trip_payload_sd_kg.unwrap_or(f64::NAN))
+        )?;
+        for p in &cal.trip_payloads {
+            writeln!(
+                out,
+                "  {:<22} {:>+8.0} ± {:.0} kg",
+                p.trip, p.payload_kg, p.uncertainty_kg
+            )?;
+        }
     }
     if !cal.rejected.is_empty() {
         writeln!(

@@ -5,16 +5,17 @@
 
 use serde::Serialize;
 
+use crate::effects::Param;
 use crate::effects::{Channel, Effect, EffectSpec};
 use crate::error::{Error, Result};
 use crate::measure::compare::{compare_with, Overall};
 use crate::measure::evidence::{
-    bins, energy_evidence, fit_classed, voltage_residuals, windows, Classes,
+    bins, energy_evidence, fit_classed, voltage_residuals, windows, Bins, Classes,
 };
 use crate::measure::fit::warnings_for;
 use crate::measure::lap_compare::Scoring;
 use crate::measure::model::Model;
-use crate::measure::trip::Trip;
+use crate::measure::trip::{Trip, TripMass};
 
 /// One fitted parameter.
 #[derive(Debug, Clone, Serialize)]
@@ -46,6 +47,8 @@ pub struct Calibration {
     pub test_after: Option<Overall>,
     /// Effects whose fit is physically implausible: flagged, and kept out of `calibrated`.
     pub rejected: Vec<String>,
+    /// The payload fitted per training trip ([`TripPayloadPrior`]; empty when not asked).
+    pub trip_payloads: Vec<TripPayload>,
     /// The effects fitted here, as they go into a vehicle file.
     #[serde(skip)]
     pub specs: Vec<EffectSpec>,
@@ -72,17 +75,18 @@ impl Calibration {
     }
 }
 
-/// The effect `calibrate` fits when none is named: the top significant effect of a diagnosis
-/// of the model (with its own effects) on the **training** trips, or the diagnosis' verdict
-/// when nothing is significant. Only training trips may be passed: a test trip must never
-/// influence what is fitted.
+/// The effect `calibrate` fits when none is named ([`crate::measure::choice`]): the
+/// diagnosis' top significant effect on the **training** trips, unless an energy effect
+/// predicts the energy of unseen training trips better by inner cross-validation; the
+/// reason when nothing is worth fitting. Only training trips may be passed: a test trip must
+/// never influence what is fitted.
 pub fn default_choice(
     model: &Model,
     train: &[Trip],
     settings: &crate::measure::diagnose::DiagnoseSettings,
 ) -> std::result::Result<String, String> {
-    let d = crate::measure::diagnose::diagnose(model, train, settings);
-    d.top.ok_or(d.verdict)
+    let c = crate::measure::choice::choose_default(model, train, settings);
+    c.effect.ok_or(c.reason)
 }
 
 /// Whether a calibration refits the effects the vehicle file already carries.
@@ -95,6 +99,33 @@ pub enum OwnEffects {
     Refit,
     /// Keep them at their values in the file.
     Freeze,
+}
+
+/// A payload fitted per trip, a **trip-level** parameter kept apart from the global ones
+/// (C_rr, C_dA, loads, efficiencies): trip i carries Δm_i on top of its nominal mass, with a
+/// Gaussian prior Δm_i ~ N(μ, σ²). The joint fit maximises the likelihood of the energy
+/// evidence of every trip (its mass through the `payload` effect, ΔF = Δm·(g·C_rr·cos θ +
+/// g·sin θ + (1 + f_rot)·a)) times the prior, −2 log p = L(θ, Δm) + Σ_i ((Δm_i − μ)/σ)²
+/// (Gelman et al., *Bayesian Data Analysis*, 3rd ed., §5: a hierarchical model with a known
+/// population spread). A trip whose mass is logged or in a trip table keeps it (Δm = 0);
+/// a trip that is not fitted (a test trip, a held-out trip) carries the prior mean μ.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct TripPayloadPrior {
+    /// Prior mean μ [kg] (0: the vehicle's nominal mass, driver included).
+    pub mean_kg: f64,
+    /// Prior standard deviation σ [kg] (> 0).
+    pub sd_kg: f64,
+}
+
+/// One trip's fitted payload.
+#[derive(Debug, Clone, Serialize)]
+pub struct TripPayload {
+    pub trip: String,
+    /// Δm on top of the trip's nominal mass [kg], the posterior mode.
+    pub payload_kg: f64,
+    /// Its posterior standard deviation [kg] (the prior's σ when the data say nothing).
+    #[serde(serialize_with = "crate::io::finite::null_if_not_finite")]
+    pub uncertainty_kg: f64,
 }
 
 /// Fits `effects` jointly on `train` on top of the model's own effects (refitted with them,
@@ -123,6 +154,35 @@ pub fn calibrate_with(
     window_s: f64,
     own: OwnEffects,
 ) -> Result<Calibration> {
+    calibrate_trips(model, effects, train, test, window_s, own, None)
+}
+
+/// [`calibrate_with`], and with `payload` a payload fitted per training trip with that
+/// prior ([`TripPayloadPrior`]) jointly with the global effects.
+pub fn calibrate_trips(
+    model: &Model,
+    effects: &[&'static dyn Effect],
+    train: &[Trip],
+    test: &[Trip],
+    window_s: f64,
+    own: OwnEffects,
+    payload: Option<TripPayloadPrior>,
+) -> Result<Calibration> {
+    if let Some(p) = payload {
+        if !(p.sd_kg.is_finite() && p.sd_kg > 0.0 && p.mean_kg.is_finite()) {
+            return Err(Error::Optimizer(format!(
+                "calibrate: a payload prior needs a finite mean and a positive standard deviation (got {} ± {} kg)",
+                p.mean_kg, p.sd_kg
+            )));
+        }
+        if effects.iter().any(|e| e.name() == "payload")
+            || model.specs().iter().any(|s| s.name == "payload")
+        {
+            return Err(Error::Optimizer(
+                "calibrate: a payload fitted per trip cannot go with a global `payload` effect (one mass would be fitted twice)".into(),
+            ));
+        }
+    }
     if effects.is_empty() {
         return Err(Error::Optimizer(
             "calibrate: no effect to fit (name one with --effects, or run diagnose)".into(),
@@ -202,20 +262,31 @@ pub fn calibrate_with(
     // (so joules and volts weigh by their own noise)
     let mut r0 = e0.scaled();
     r0.extend(&v0);
-    let classes = Classes::of_energy(&e0).then(v0.len()).floored(&r0);
+    let trip_level = TripLevel::new(payload, train);
+    let classes = Classes::of_energy(&e0)
+        .then(v0.len())
+        .floored(&r0)
+        .then_prior(trip_level.free.len());
     let n_res = classes.len();
+    let n_global: usize = specs.iter().map(Vec::len).sum();
     let residuals = |x: &[f64]| -> Vec<f64> {
         let Ok(m) = base.with(&split(x)) else {
             return vec![f64::MAX.sqrt(); n_res];
         };
-        let mut r = energy_evidence(&m, train, &wins).scaled();
+        let Some(mut r) = trip_level.energy(&m, &x[n_global..], train, &wins) else {
+            return vec![f64::MAX.sqrt(); n_res];
+        };
         if has_voltage {
             r.extend(voltage_residuals(&m, train));
         }
+        r.extend(trip_level.prior(&x[n_global..]));
         r
     };
-    let all: Vec<crate::effects::Param> = specs.iter().flatten().copied().collect();
+    let mut all: Vec<crate::effects::Param> = specs.iter().flatten().copied().collect();
+    all.extend(trip_level.params());
     let fit = fit_classed(residuals, &all, &classes).fit;
+    let trip_payloads = trip_level.report(&fit, n_global, train);
+    let fit = fit.slice(0..n_global);
     let mut params = fit.params.clone();
     let mut at0 = 0;
     for (e, s) in effects.iter().zip(&specs) {
@@ -284,11 +355,105 @@ pub fn calibrate_with(
         test_before: None,
         test_after: None,
         rejected,
+        trip_payloads,
         specs: kept.iter().map(|(e, v)| EffectSpec::new(*e, v)).collect(),
         calibrated,
     };
     out.score(model, train, test, &Scoring::default());
     Ok(out)
+}
+
+/// The trip-level payloads of a fit: which trips carry a free Δm, their prior, and their
+/// share of the residuals.
+struct TripLevel {
+    prior: Option<TripPayloadPrior>,
+    /// Indices of the training trips whose payload is fitted (measured energy, nominal mass).
+    free: Vec<usize>,
+}
+
+impl TripLevel {
+    fn new(prior: Option<TripPayloadPrior>, train: &[Trip]) -> TripLevel {
+        let free = match prior {
+            None => Vec::new(),
+            Some(_) => train
+                .iter()
+                .enumerate()
+                .filter(|(_, t)| t.measured_j.is_some() && matches!(t.mass, TripMass::Nominal(_)))
+                .map(|(i, _)| i)
+                .collect(),
+        };
+        TripLevel { prior, free }
+    }
+
+    /// The Δm parameters, started at the prior mean and bounded by the `payload` effect's
+    /// range and ±6 σ around the mean.
+    fn params(&self) -> Vec<Param> {
+        let Some(p) = self.prior else {
+            return Vec::new();
+        };
+        let range = payload_effect().params()[0];
+        let one = Param::new(
+            "payload_kg",
+            (p.mean_kg - 6.0 * p.sd_kg).max(range.lower),
+            (p.mean_kg + 6.0 * p.sd_kg).min(range.upper),
+            p.mean_kg,
+            p.sd_kg,
+        );
+        vec![one; self.free.len()]
+    }
+
+    /// The scaled energy evidence of every trip with `model`, a free trip with its payload
+    /// `dm` on top (in the order of [`energy_evidence`]).
+    fn energy(&self, model: &Model, dm: &[f64], train: &[Trip], wins: &[Bins]) -> Option<Vec<f64>> {
+        if self.free.is_empty() {
+            return Some(energy_evidence(model, train, wins).scaled());
+        }
+        let mut r = Vec::new();
+        for (i, trip) in train.iter().enumerate() {
+            let own = match self.free.iter().position(|&f| f == i) {
+                Some(k) => model.with(&[(payload_effect(), vec![dm[k]])]).ok()?,
+                None => model.clone(),
+            };
+            r.extend(
+                energy_evidence(
+                    &own,
+                    std::slice::from_ref(trip),
+                    std::slice::from_ref(&wins[i]),
+                )
+                .scaled(),
+            );
+        }
+        Some(r)
+    }
+
+    /// The standardised prior terms (Δm_i − μ)/σ.
+    fn prior(&self, dm: &[f64]) -> Vec<f64> {
+        match self.prior {
+            None => Vec::new(),
+            Some(p) => dm.iter().map(|m| (m - p.mean_kg) / p.sd_kg).collect(),
+        }
+    }
+
+    fn report(
+        &self,
+        fit: &crate::measure::fit::FitResult,
+        n_global: usize,
+        train: &[Trip],
+    ) -> Vec<TripPayload> {
+        self.free
+            .iter()
+            .enumerate()
+            .map(|(k, &i)| TripPayload {
+                trip: train[i].name.clone(),
+                payload_kg: fit.params[n_global + k],
+                uncertainty_kg: fit.sd[n_global + k],
+            })
+            .collect()
+    }
+}
+
+fn payload_effect() -> &'static dyn Effect {
+    &crate::effects::payload::Payload
 }
 
 #[cfg(test)]
@@ -354,6 +519,99 @@ pub(crate) mod tests {
             known_loads: Vec::new(),
             mass: TripMass::Nominal(model.mass_kg()),
         }
+    }
+
+    #[test]
+    fn a_payload_per_trip_is_recovered_next_to_a_global_load() {
+        // three trips of one minibus, each with its own payload, and one auxiliary load on
+        // all of them: the global load and every trip's payload come back, and the trips
+        // without a fitted payload (one mass for all) bias the load
+        let model = minibus();
+        let aux = by_name("aux").unwrap();
+        let payload = by_name("payload").unwrap();
+        let truth_kg = [0.0, 400.0, -250.0];
+        let trips: Vec<Trip> = truth_kg
+            .iter()
+            .enumerate()
+            .map(|(k, &dm)| {
+                trip(
+                    &model,
+                    &[(payload, vec![dm]), (aux, vec![1500.0])],
+                    k as f64,
+                )
+            })
+            .collect();
+        let prior = TripPayloadPrior {
+            mean_kg: 0.0,
+            sd_kg: 300.0,
+        };
+        let cal = calibrate_trips(
+            &model,
+            &[aux],
+            &trips,
+            &[],
+            60.0,
+            OwnEffects::Refit,
+            Some(prior),
+        )
+        .unwrap();
+        assert_eq!(cal.trip_payloads.len(), 3, "{:?}", cal.trip_payloads);
+        for (p, want) in cal.trip_payloads.iter().zip(truth_kg) {
+            assert!(
+                (p.payload_kg - want).abs() < 10.0 && p.uncertainty_kg < prior.sd_kg,
+                "{:?}",
+                cal.trip_payloads
+            );
+        }
+        assert!(
+            (cal.fitted[0].value / 1500.0 - 1.0).abs() < 0.01,
+            "{:?}",
+            cal.fitted
+        );
+        assert!(
+            cal.fitted.iter().all(|f| f.effect == "aux"),
+            "{:?}",
+            cal.fitted
+        );
+        // a payload in a trip table is known: that trip's mass is not fitted
+        let mut known = trips.clone();
+        known[1] = known[1]
+            .clone()
+            .with_mass(TripMass::Table(model.mass_kg() + 400.0));
+        let with_table = calibrate_trips(
+            &model,
+            &[aux],
+            &known,
+            &[],
+            60.0,
+            OwnEffects::Refit,
+            Some(prior),
+        )
+        .unwrap();
+        let names: Vec<&str> = with_table
+            .trip_payloads
+            .iter()
+            .map(|p| p.trip.as_str())
+            .collect();
+        assert_eq!(names, vec![trips[0].name.as_str(), trips[2].name.as_str()]);
+        // one global load alone takes part of the payloads' energy
+        let plain = calibrate(&model, &[aux], &trips, &[], 60.0).unwrap();
+        assert!(
+            (plain.fitted[0].value / 1500.0 - 1.0).abs() > 0.01,
+            "{:?}",
+            plain.fitted
+        );
+        // a global payload next to per-trip payloads is refused
+        assert!(calibrate_trips(
+            &model,
+            &[payload],
+            &trips,
+            &[],
+            60.0,
+            OwnEffects::Refit,
+            Some(prior)
+        )
+        .is_err());
     }
 
     #[test]

@@ -7,11 +7,11 @@ use serde::Serialize;
 
 use crate::effects::{by_name, Effect};
 use crate::error::Result;
-use crate::measure::calibrate::{calibrate_with, default_choice, OwnEffects};
+use crate::measure::calibrate::{calibrate_trips, default_choice, OwnEffects, TripPayloadPrior};
 use crate::measure::compare::compare;
 use crate::measure::diagnose::DiagnoseSettings;
 use crate::measure::model::Model;
-use crate::measure::trip::Trip;
+use crate::measure::trip::{Trip, TripMass};
 
 /// One held-out trip.
 #[derive(Debug, Clone, Serialize)]
@@ -36,12 +36,15 @@ pub struct CrossValidation {
 
 /// Leave-one-trip-out: `named` effects (or the default choice on each training set) fitted on
 /// all trips but one and scored on that one. Trips without a measured energy are not scored.
+/// With `payload`, each training trip's payload is fitted with that prior next to the global
+/// effects; the held-out trip carries the prior mean (its energy is never fitted).
 pub fn leave_one_trip_out(
     model: &Model,
     named: &[&'static dyn Effect],
     trips: &[Trip],
     settings: &DiagnoseSettings,
     own: OwnEffects,
+    payload: Option<TripPayloadPrior>,
 ) -> Result<CrossValidation> {
     let mut folds = Vec::new();
     for (k, held) in trips.iter().enumerate() {
@@ -62,12 +65,29 @@ pub fn leave_one_trip_out(
         } else {
             named.to_vec()
         };
-        let test = std::slice::from_ref(held);
-        let nominal = compare(model, test, 1e9).trips[0].energy_error_pct;
+        let nominal = compare(model, std::slice::from_ref(held), 1e9).trips[0].energy_error_pct;
+        let held = match payload {
+            Some(p) if p.mean_kg != 0.0 && matches!(held.mass, TripMass::Nominal(_)) => held
+                .clone()
+                .with_mass(TripMass::Nominal(held.mass.kg() + p.mean_kg)),
+            _ => held.clone(),
+        };
+        let test = std::slice::from_ref(&held);
         let (fitted, error) = if effects.is_empty() {
-            (Vec::new(), nominal)
+            (
+                Vec::new(),
+                compare(model, test, 1e9).trips[0].energy_error_pct,
+            )
         } else {
-            let cal = calibrate_with(model, &effects, &train, test, settings.window_s, own)?;
+            let cal = calibrate_trips(
+                model,
+                &effects,
+                &train,
+                test,
+                settings.window_s,
+                own,
+                payload,
+            )?;
             let e = compare(&cal.calibrated, test, 1e9).trips[0].energy_error_pct;
             (cal.specs.iter().map(|s| s.name.clone()).collect(), e)
         };
@@ -107,7 +127,7 @@ mod tests {
             .map(|(k, &w)| trip(&model, &[(aux, vec![w])], k as f64))
             .collect();
         let settings = DiagnoseSettings::default();
-        leave_one_trip_out(&model, &[aux], &trips, &settings, OwnEffects::Refit).unwrap()
+        leave_one_trip_out(&model, &[aux], &trips, &settings, OwnEffects::Refit, None).unwrap()
     }
 
     #[test]

@@ -217,6 +217,8 @@ pub struct Classes {
     /// Smallest variance of each class (so that noise-free data do not make a weight
     /// infinite): 10⁻¹² of the class's variance in the residuals given to [`Classes::floored`].
     floor: Vec<f64>,
+    /// Classes whose variance is known to be 1 (standardised prior terms, [`Classes::then_prior`]).
+    fixed: Vec<bool>,
 }
 
 /// The smallest variance a class may take, relative to its starting variance.
@@ -229,6 +231,7 @@ impl Classes {
             of: vec![0; n],
             count: 1,
             floor: vec![f64::MIN_POSITIVE],
+            fixed: vec![false],
         }
     }
 
@@ -267,6 +270,7 @@ impl Classes {
             of,
             count,
             floor: vec![f64::MIN_POSITIVE; count],
+            fixed: vec![false; count],
         }
     }
 
@@ -275,7 +279,14 @@ impl Classes {
         self.floor = self
             .sums(r)
             .iter()
-            .map(|&(s, n)| (VARIANCE_FLOOR * s / n.max(1) as f64).max(f64::MIN_POSITIVE))
+            .zip(&self.fixed)
+            .map(|(&(s, n), &fixed)| {
+                if fixed {
+                    1.0
+                } else {
+                    (VARIANCE_FLOOR * s / n.max(1) as f64).max(f64::MIN_POSITIVE)
+                }
+            })
             .collect();
         self
     }
@@ -286,11 +297,24 @@ impl Classes {
         of.extend(std::iter::repeat_n(self.count, n));
         let mut floor = self.floor.clone();
         floor.push(f64::MIN_POSITIVE);
+        let mut fixed = self.fixed.clone();
+        fixed.push(false);
         Classes {
             of,
             count: self.count + 1,
             floor,
+            fixed,
         }
+    }
+
+    /// These classes followed by `n` standardised prior terms z = (θ − μ)/σ, a class whose
+    /// variance is known to be 1: each adds z² to L (a Gaussian prior, −2 log p(θ) up to a
+    /// constant) and is never reweighted.
+    pub fn then_prior(&self, n: usize) -> Classes {
+        let mut c = self.then(n);
+        c.floor[self.count] = 1.0;
+        c.fixed[self.count] = true;
+        c
     }
 
     /// The classes of the energy evidence (regimes, small ones pooled with the moving one).
@@ -319,13 +343,21 @@ impl Classes {
     }
 
     /// The profile −2 log-likelihood L = Σ_c n_c·ln(S_c/n_c) of residuals `r` (scaled by
-    /// their exposure), each class with its own maximum-likelihood variance.
+    /// their exposure), each class with its own maximum-likelihood variance; a prior class
+    /// of known variance 1 adds its S_c.
     pub fn profile(&self, r: &[f64]) -> f64 {
         self.sums(r)
             .iter()
             .zip(&self.floor)
-            .filter(|((_, n), _)| *n > 0)
-            .map(|(&(s, n), &f)| n as f64 * (s / n as f64).max(f).ln())
+            .zip(&self.fixed)
+            .filter(|(((_, n), _), _)| *n > 0)
+            .map(|((&(s, n), &f), &fixed)| {
+                if fixed {
+                    s
+                } else {
+                    n as f64 * (s / n as f64).max(f).ln()
+                }
+            })
             .sum()
     }
 
@@ -334,7 +366,13 @@ impl Classes {
         let s = self.sums(r);
         self.of
             .iter()
-            .map(|&c| (s[c].0 / s[c].1.max(1) as f64).max(self.floor[c]))
+            .map(|&c| {
+                if self.fixed[c] {
+                    1.0
+                } else {
+                    (s[c].0 / s[c].1.max(1) as f64).max(self.floor[c])
+                }
+            })
             .collect()
     }
 }

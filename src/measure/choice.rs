@@ -1,0 +1,267 @@
+//! The effect `calibrate` fits when none is named, chosen for what the user scores: the
+//! energy of a trip the fit has not seen.
+//!
+//! The diagnosis ranks candidates by the information criterion of their own channel, and
+//! ΔBIC of the voltage channel (one residual per sample) cannot be weighed against ΔBIC of the
+//! energy windows. An energy effect that the diagnosis picks stands: it won on the energy
+//! evidence, and a single effect that predicts trip totals best may only mimic two (on a
+//! generated case with a hidden load and a regen loss, `crr_speed` predicted unseen trips
+//! better than either). But when an effect that changes no modelled energy (a pack
+//! resistance), or nothing, is the diagnosis' pick while energy effects earn their
+//! parameters (ΔBIC > 10) without
+//! passing every test of significance (on real logs, the elevation noise of the moving
+//! windows keeps the share of the window residual that a constant load explains below a
+//! quarter, although it halves the trip error), the choice between them is made on the
+//! quantity the user scores, by **inner cross-validation on the training trips**: the
+//! training trips are split into K = min(n, 5) folds (trip i in fold i mod K); each
+//! candidate is fitted on the other folds and scores the trips of its fold; its figure is
+//! the mean |trip energy error| over the training trips, each scored once, e_CV =
+//! (1/n)·Σ_i |E_model,i − E_measured,i| / E_measured,i (Stone 1974; Hastie, Tibshirani &
+//! Friedman, *The Elements of Statistical Learning*, 2nd ed., §7.10).
+//!
+//! The diagnosis' pick (or fitting nothing, when nothing is significant) stands unless a
+//! challenger's e_CV is lower by at least the practical size of the diagnosis
+//! ([`DiagnoseSettings::min_energy_change`], 1 % of the trip energy, so 1 percentage
+//! point): the inner folds are few and a small difference is noise. The challengers are the
+//! [`MAX_CHALLENGERS`] energy candidates of largest ΔBIC above [`DiagnoseSettings::min_delta_bic`]
+//! whose fit is physically plausible. Only the training trips are seen: the held-out trips of
+//! `calibrate --test` or `--cv loo` never influence the choice.
+
+use rayon::prelude::*;
+use serde::Serialize;
+
+use crate::effects::{by_name, Channel, Effect};
+use crate::measure::calibrate::{calibrate_with, OwnEffects};
+use crate::measure::compare::compare;
+use crate::measure::diagnose::{diagnose, DiagnoseSettings};
+use crate::measure::model::Model;
+use crate::measure::trip::Trip;
+
+/// At most this many energy candidates challenge the diagnosis' pick.
+pub const MAX_CHALLENGERS: usize = 3;
+/// At most this many inner folds.
+pub const INNER_FOLDS: usize = 5;
+
+/// One option of the choice and its inner cross-validation figure.
+#[derive(Debug, Clone, Serialize)]
+pub struct InnerScore {
+    /// The effect, or `None` for fitting nothing.
+    pub effect: Option<String>,
+    /// Mean |trip energy error| of the training trips, each scored by a fit on the other
+    /// folds [%].
+    pub cv_error_pct: f64,
+}
+
+/// The default choice and why.
+#[derive(Debug, Clone, Serialize)]
+pub struct DefaultChoice {
+    /// The effect to fit (`None`: nothing is worth fitting).
+    pub effect: Option<String>,
+    /// The diagnosis' pick on the training trips.
+    pub diagnosis_top: Option<String>,
+    /// The inner cross-validation (empty when there was nothing to choose between).
+    pub inner: Vec<InnerScore>,
+    /// One sentence for the user.
+    pub reason: String,
+}
+
+/// Mean |trip energy error| [%] of `effect` (or of nothing) over `trips`, each trip scored by
+/// a fit on the folds it is not in. `None` when a fit fails.
+fn inner_cv_error(
+    model: &Model,
+    effect: Option<&'static dyn Effect>,
+    trips: &[Trip],
+    folds: usize,
+    window_s: f64,
+) -> Option<f64> {
+    let errors: Vec<Option<Vec<f64>>> = (0..folds)
+        .into_par_iter()
+        .map(|f| {
+            let (test, train): (Vec<(usize, &Trip)>, Vec<(usize, &Trip)>) =
+                trips.iter().enumerate().partition(|(i, _)| i % folds == f);
+            let test: Vec<Trip> = test.into_iter().map(|(_, t)| t.clone()).collect();
+            let train: Vec<Trip> = train.into_iter().map(|(_, t)| t.clone()).collect();
+            let fitted = match effect {
+                None => model.clone(),
+                Some(e) => {
+                    calibrate_with(model, &[e], &train, &test, window_s, OwnEffects::Refit)
+                        .ok()?
+                        .calibrated
+                }
+            };
+            Some(
+                compare(&fitted, &test, 1e9)
+                    .trips
+                    .iter()
+                    .map(|t| t.energy_error_pct.abs())
+                    .collect(),
+            )
+        })
+        .collect();
+    let all: Vec<f64> = errors.into_iter().collect::<Option<Vec<_>>>()?.concat();
+    (!all.is_empty()).then(|| all.iter().sum::<f64>() / all.len() as f64)
+}
+
+/// The effect `calibrate` fits when none is named (see the module documentation). Only
+/// training trips may be passed.
+pub fn choose_default(model: &Model, train: &[Trip], settings: &DiagnoseSettings) -> DefaultChoice {
+    let d = diagnose(model, train, settings);
+    let nom = model.nominal();
+    let challengers: Vec<&'static dyn Effect> = d
+        .effects
+        .iter()
+        .filter(|c| c.channel == Channel::Energy && Some(&c.name) != d.top.as_ref())
+        .filter(|c| c.delta_bic > settings.min_delta_bic)
+        .filter_map(|c| by_name(&c.name).ok().map(|e| (e, c)))
+        .filter(|(e, c)| e.implausible(&c.values, nom).is_empty())
+        .take(MAX_CHALLENGERS)
+        .map(|(e, _)| e)
+        .collect();
+    let scored: Vec<Trip> = train
+        .iter()
+        .filter(|t| t.measured_j.is_some())
+        .cloned()
+        .collect();
+    let as_diagnosed = |reason: String| DefaultChoice {
+        effect: d.top.clone(),
+        diagnosis_top: d.top.clone(),
+        inner: Vec::new(),
+        reason,
+    };
+    // an energy effect picked by the diagnosis won on the energy evidence itself (ΔBIC
+    // within one channel); only a pick that changes no modelled energy, or none, is
+    // weighed against the energy candidates
+    let top_is_energy = d
+        .effects
+        .iter()
+        .any(|c| Some(&c.name) == d.top.as_ref() && c.channel == Channel::Energy);
+    if top_is_energy || challengers.is_empty() || scored.len() < 3 {
+        return as_diagnosed(d.verdict.clone());
+    }
+    let folds = scored.len().min(INNER_FOLDS);
+    let incumbent = d.top.as_deref().and_then(|n| by_name(n).ok());
+    let options: Vec<Option<&'static dyn Effect>> = std::iter::once(incumbent)
+        .chain(challengers.into_iter().map(Some))
+        .collect();
+    let inner: Vec<InnerScore> = options
+        .par_iter()
+        .filter_map(|&e| {
+            let err = inner_cv_error(model, e, &scored, folds, settings.window_s)?;
+            Some(InnerScore {
+                effect: e.map(|e| e.name().to_string()),
+                cv_error_pct: err,
+            })
+        })
+        .collect();
+    let label = |s: &InnerScore| s.effect.clone().unwrap_or_else(|| "nothing".into());
+    let Some(first) = inner.first().filter(|s| s.effect == d.top) else {
+        return as_diagnosed(d.verdict.clone());
+    };
+    let best = inner
+        .iter()
+        .skip(1)
+        .min_by(|a, b| a.cv_error_pct.total_cmp(&b.cv_error_pct));
+    let margin_pct = 100.0 * settings.min_energy_change;
+    let figures = inner
+        .iter()
+        .map(|s| format!("{} {:.2} %", label(s), s.cv_error_pct))
+        .collect::<Vec<_>>()
+        .join(", ");
+    match best.filter(|b| first.cv_error_pct - b.cv_error_pct >= margin_pct) {
+        Some(b) => DefaultChoice {
+            effect: b.effect.clone(),
+            diagnosis_top: d.top.clone(),
+            reason: format!(
+                "{} predicts the energy of a training trip it was not fitted on best ({}-fold cross-validation on the {} training trips, mean |trip energy error|: {figures}); the diagnosis named {}",
+                label(b),
+                folds,
+                scored.len(),
+                label(first)
+            ),
+            inner,
+        },
+        None => {
+            let reason = format!(
+                "{} (no other candidate predicts the energy of an unseen training trip better by {margin_pct:.0} point or more: {figures})",
+                d.verdict
+            );
+            DefaultChoice {
+                effect: d.top.clone(),
+                diagnosis_top: d.top.clone(),
+                inner,
+                reason,
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::measure::calibrate::tests::trip;
+    use crate::measure::evidence::{windows, Regime};
+    use crate::vehicle::{presets, Vehicle};
+
+    /// Trips of a minibus with an extra auxiliary load of 1 500 W and a pack resistance 0.04 Ω
+    /// above the nominal 0.08 Ω, logged with voltage and current; the energy of the moving
+    /// (not cornering) intervals carries a noise of ±1 MJ per window, alternating from window
+    /// to window, that a trip total hardly sees but that drowns the load in the windows.
+    fn trips(model: &Model, ocv: f64) -> Vec<Trip> {
+        let aux = by_name("aux").unwrap();
+        (0..4)
+            .map(|k| {
+                let mut t = trip(model, &[(aux, vec![1500.0])], k as f64);
+                let mut meas = t.measured_j.take().unwrap();
+                for (w, range) in windows(&t, 60.0).into_iter().enumerate() {
+                    let moving: Vec<usize> = range
+                        .filter(|&i| Regime::of(&t.intervals[i]) == Regime::Moving)
+                        .collect();
+                    let sign = if w % 2 == 0 { 1.0 } else { -1.0 };
+                    for &i in &moving {
+                        meas[i] += sign * 1.0e6 / moving.len() as f64;
+                    }
+                }
+                let current: Vec<f64> = meas
+                    .iter()
+                    .zip(&t.intervals)
+                    .map(|(e, iv)| e / iv.dt_s / ocv)
+                    .collect();
+                let r = model.nominal().battery_resistance_ohm + 0.04;
+                t.voltage_v = Some(current.iter().map(|i| ocv - r * i).collect());
+                t.current_a = Some(current);
+                t.measured_j = Some(meas);
+                t
+            })
+            .collect()
+    }
+
+    #[test]
+    fn an_energy_effect_that_predicts_unseen_trips_beats_a_voltage_pick() {
+        let Vehicle::SimpleEv(ev) = presets::vehicle("minibus-ev").unwrap() else {
+            unreachable!("minibus-ev is a simple EV")
+        };
+        let ocv = ev.battery_ocv_v;
+        let model = Model::simple(ev).unwrap();
+        let trips = trips(&model, ocv);
+        let settings = DiagnoseSettings::default();
+        let c = choose_default(&model, &trips, &settings);
+        // the diagnosis ranks the pack resistance first: the load explains too little of
+        // the noisy windows to be significant
+        assert_eq!(
+            c.diagnosis_top.as_deref(),
+            Some("battery_resistance"),
+            "{c:?}"
+        );
+        // but the load is what predicts an unseen trip's energy
+        assert_eq!(c.effect.as_deref(), Some("aux"), "{c:?}");
+        let cv = |name: &str| {
+            c.inner
+                .iter()
+                .find(|s| s.effect.as_deref() == Some(name))
+                .unwrap()
+                .cv_error_pct
+        };
+        assert!(cv("aux") + 1.0 <= cv("battery_resistance"), "{c:?}");
+        assert!(c.reason.contains("cross-validation"), "{}", c.reason);
+    }
+}
