@@ -77,10 +77,15 @@ fn inner_cv_error(
     let errors: Vec<Option<Vec<f64>>> = (0..folds)
         .into_par_iter()
         .map(|f| {
-            let (test, train): (Vec<(usize, &Trip)>, Vec<(usize, &Trip)>) =
-                trips.iter().enumerate().partition(|(i, _)| i % folds == f);
-            let test: Vec<Trip> = test.into_iter().map(|(_, t)| t.clone()).collect();
-            let train: Vec<Trip> = train.into_iter().map(|(_, t)| t.clone()).collect();
+            let part = |in_fold: bool| -> Vec<Trip> {
+                trips
+                    .iter()
+                    .enumerate()
+                    .filter(|(i, _)| (i % folds == f) == in_fold)
+                    .map(|(_, t)| t.clone())
+                    .collect()
+            };
+            let (test, train) = (part(true), part(false));
             let fitted = match effect {
                 None => model.clone(),
                 Some(e) => {
