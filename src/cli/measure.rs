@@ -179,7 +179,7 @@ pub(super) fn load(a: &MeasureArgs) -> Result<Loaded> {
             for l in log.iter().filter(|l| l.applied && l.rows_changed > 0) {
                 logs.push(format!("{}: {}", piece.name, l.message));
             }
-            let mut known: Vec<String> = if a.ignore_logged_loads {
+            let logged: Vec<String> = if a.ignore_logged_loads {
                 Vec::new()
             } else {
                 fixed
@@ -189,10 +189,8 @@ pub(super) fn load(a: &MeasureArgs) -> Result<Loaded> {
                     .cloned()
                     .collect()
             };
-            if let Some(msg) = ecotwin::measure::trip::implausible_known_loads(&fixed, &known) {
-                data_issues.push(format!("{}: {msg}", piece.name));
-                known.clear();
-            }
+            let (known, issues) = ecotwin::measure::trip::usable_known_loads(&fixed, &logged);
+            data_issues.extend(issues.iter().map(|m| format!("{}: {m}", piece.name)));
             let trip = Trip::from_telemetry(&fixed, &model, &known)?;
             if trip.measured_j.is_none() {
                 data_issues.push(format!(

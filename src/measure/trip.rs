@@ -190,6 +190,60 @@ pub fn apply_trip_table(
         .collect()
 }
 
+/// A load channel holding one nonzero value in at least this share of its rows is frozen.
+pub const FROZEN_SHARE: f64 = 0.9;
+
+/// Whether a logged load channel is frozen: one nonzero value in at least [`FROZEN_SHARE`]
+/// of the rows (a heater or a compressor follows its thermostat and the cabin, and its power
+/// varies; a channel that repeats its last value does not). The BMW i3 logs show it: in
+/// TripA13 `Heating Power CAN` reads 1 480 W in 99 % of the rows while the requested heating
+/// power goes from 0 to 7 kW and the battery power follows; in the winter trips, whose heater
+/// is real, the most frequent value holds 9–16 % of the rows. Returns the value [W] and its
+/// share. Judges the channel's own values only; nothing is fitted.
+pub fn frozen_load(values: &[f64]) -> Option<(f64, f64)> {
+    let mut sorted: Vec<f64> = values.iter().copied().filter(|x| x.is_finite()).collect();
+    if sorted.len() < 2 {
+        return None;
+    }
+    sorted.sort_by(f64::total_cmp);
+    let (mut best, mut best_n, mut run) = (sorted[0], 1usize, 1usize);
+    for k in 1..sorted.len() {
+        run = if sorted[k] == sorted[k - 1] {
+            run + 1
+        } else {
+            1
+        };
+        if run > best_n {
+            (best, best_n) = (sorted[k], run);
+        }
+    }
+    let share = best_n as f64 / sorted.len() as f64;
+    (best > 0.0 && share >= FROZEN_SHARE).then_some((best, share))
+}
+
+/// The logged loads that can be used for a trip, and a data issue for each that cannot: a
+/// frozen channel ([`frozen_load`]) is left out on its own; then, when the others together
+/// still draw more than the battery while standing ([`implausible_known_loads`]), none is
+/// used (the check cannot tell which of them is wrong).
+pub fn usable_known_loads(tel: &Telemetry, known_loads: &[String]) -> (Vec<String>, Vec<String>) {
+    let mut issues = Vec::new();
+    let mut kept = Vec::new();
+    for name in known_loads {
+        match tel.extra.get(name).and_then(|c| frozen_load(c)) {
+            Some((w, share)) => issues.push(format!(
+                "the logged load `{name}` holds {w:.0} W in {:.0} % of the rows: the channel is frozen (a real load follows its thermostat), so it is not used for this trip and what that load drew is unknown",
+                100.0 * share
+            )),
+            None => kept.push(name.clone()),
+        }
+    }
+    if let Some(msg) = implausible_known_loads(tel, &kept) {
+        issues.push(msg);
+        kept.clear();
+    }
+    (kept, issues)
+}
+
 /// Standing rows (below this speed [m/s]) judge whether logged loads are plausible.
 const STANDING_MPS: f64 = 0.3;
 /// Least standing time [s] for that judgement.
@@ -576,11 +630,53 @@ mod tests {
                 .filter(|k| is_known_load(k))
                 .cloned()
                 .collect();
-            if implausible_known_loads(&tel, &known).is_some() {
-                flagged.push(tel.name.clone());
+            let (kept, issues) = usable_known_loads(&tel, &known);
+            if !issues.is_empty() {
+                flagged.push(format!("{} {}", tel.name, kept.join("+")));
             }
         }
-        assert_eq!(flagged, ["TripA03", "TripA05", "TripA08", "TripA13"]);
+        // a frozen heating channel in A03, A05 and A13 (their A/C channel is kept); in A08
+        // the two together exceed the standing battery power, and neither is frozen
+        assert_eq!(
+            flagged,
+            [
+                "TripA03 aircon_power_w",
+                "TripA05 aircon_power_w",
+                "TripA08 ",
+                "TripA13 aircon_power_w"
+            ]
+        );
+    }
+
+    #[test]
+    fn a_frozen_load_channel_is_left_out_and_the_others_kept() {
+        let n = 200;
+        let t: Vec<f64> = (0..n).map(|k| k as f64).collect();
+        let mut tel = Telemetry::new("A13", t, vec![5.0; n]).unwrap();
+        tel.battery_power_w = Some(vec![8_000.0; n]);
+        // 1 480 W in 95 % of the rows, a few other readings: frozen
+        let heat: Vec<f64> = (0..n)
+            .map(|k| if k % 20 == 0 { 1_615.0 } else { 1_480.0 })
+            .collect();
+        let ac: Vec<f64> = (0..n).map(|k| 200.0 + (k % 7) as f64 * 20.0).collect();
+        assert_eq!(frozen_load(&heat), Some((1_480.0, 0.95)));
+        assert_eq!(frozen_load(&ac), None);
+        // a channel that reads 0 (a heater that is off) is not frozen, nor one at 85 %
+        assert_eq!(frozen_load(&vec![0.0; n]), None);
+        let mostly: Vec<f64> = (0..n)
+            .map(|k| if k % 7 == 0 { 900.0 } else { 1_000.0 })
+            .collect();
+        assert_eq!(frozen_load(&mostly), None);
+        tel.extra.insert("heating_power_w".into(), heat);
+        tel.extra.insert("aircon_power_w".into(), ac);
+        let names = vec!["aircon_power_w".to_string(), "heating_power_w".to_string()];
+        let (kept, issues) = usable_known_loads(&tel, &names);
+        assert_eq!(kept, vec!["aircon_power_w".to_string()]);
+        assert_eq!(issues.len(), 1, "{issues:?}");
+        assert!(
+            issues[0].contains("`heating_power_w` holds 1480 W in 95 % of the rows"),
+            "{issues:?}"
+        );
     }
 
     #[test]
