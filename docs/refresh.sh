@@ -117,6 +117,29 @@ section_validation_rakata() {
     rm -rf "$d"
 }
 
+section_validation_bmw() {
+    say "docs/validation.md (BMW i3 leave-one-trip-out) and docs/measurement.md (trip-level mass, logged loads): the 16 development trips"
+    local D=../shared/data/real/bmw-i3 d f
+    if [[ ! -f "$D/TripA01.csv" ]]; then
+        echo "skipped: $D not found (the BMW i3 logs live outside the repository)"
+        return
+    fi
+    d="$(mktemp -d)"
+    for f in "$D"/Trip*.csv; do ln -s "$(cd "$(dirname "$f")" && pwd)/$(basename "$f")" "$d/"; done
+    local e="$PWD/$E"
+    (
+        cd "$d"
+        run "$e" compare --vehicle bmw-i3 --mapping bmw-i3 --telemetry Trip*.csv
+        run "$e" calibrate --vehicle bmw-i3 --mapping bmw-i3 --telemetry Trip*.csv --out cal.toml
+        run "$e" calibrate --vehicle bmw-i3 --mapping bmw-i3 --telemetry Trip*.csv --effects road_load,aux --trip-payload-sd-kg 100 --out cal-payload.toml
+        for fx in road_load,aux aux; do
+            run "$e" calibrate --vehicle bmw-i3 --mapping bmw-i3 --telemetry Trip*.csv --effects "$fx" --cv loo --out "cal-$fx.toml"
+        done
+        run "$e" calibrate --vehicle bmw-i3 --mapping bmw-i3 --telemetry Trip*.csv --cv loo --out cal-default.toml
+    )
+    rm -rf "$d"
+}
+
 filter="${1:-}"
 for f in $(declare -F | awk '{print $3}' | grep '^section_'); do
     if [[ -z "$filter" || "$f" == *"$filter"* ]]; then
