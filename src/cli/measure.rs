@@ -65,7 +65,9 @@ pub struct MeasureArgs {
 pub struct CalibrateArgs {
     #[command(flatten)]
     pub common: MeasureArgs,
-    /// Effects to fit (comma-separated names); default: the top significant effect of `diagnose`.
+    /// Effects to fit (comma-separated names); default: the top significant effect of `diagnose`
+    /// on the training trips, or, when that changes no modelled energy, the energy effect that
+    /// predicts unseen training trips best (inner cross-validation; docs/measurement.md).
     #[arg(long, value_delimiter = ',')]
     pub effects: Vec<String>,
     /// 1-based indices of the --telemetry trips held out for testing (e.g. --test 3).
