@@ -24,7 +24,7 @@ sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from cases import EFFECTS, POWER_CAP_W, case_labels, draw_effect, draw_vehicle  # noqa: E402
 from route import random_route  # noqa: E402
 from sensors import HEADER, log_rows  # noqa: E402
-from trip import Truth, draw_driver, drive  # noqa: E402
+from trip import PackLimit, Truth, draw_driver, drive  # noqa: E402
 
 AMBIENT_RANGE_C = (-5.0, 30.0)
 DURATION_RANGE_S = (620.0, 1470.0)
@@ -43,8 +43,21 @@ def _ambients(rng, n_trips):
 
 
 def make_case(seed, index, label, n_trips, clean):
-    """Draw one case; returns (vehicle dict, answer dict, {trip file name: csv text})."""
-    rng = random.Random(f"hidden-gen:{seed}:{index}")
+    """Draw one case; returns (vehicle dict, answer dict, {trip file name: csv text}).
+
+    A draw whose drive would need more power than its pack can deliver (trip.PackLimit) is
+    drawn again from the next random stream; every other case is as before."""
+    for attempt in range(20):
+        try:
+            return _draw_case(seed, index, label, n_trips, clean, attempt)
+        except PackLimit:
+            continue
+    raise RuntimeError(f"case {index}: 20 draws all exceed their pack's power")
+
+
+def _draw_case(seed, index, label, n_trips, clean, attempt):
+    suffix = f":{attempt}" if attempt else ""
+    rng = random.Random(f"hidden-gen:{seed}:{index}{suffix}")
     cls, veh = draw_vehicle(rng)
     effects = {name: draw_effect(rng, name, veh) for name in label if name != "none"}
     origin = (rng.uniform(-45.0, 55.0), rng.uniform(-120.0, 150.0), rng.uniform(0.0, 1200.0))

@@ -37,9 +37,14 @@ import math
 from route import DS_M, Stop
 
 DT_S = 0.1
+
+
 STEPS_PER_S = 10
 RHO = 1.2
 G = 9.81
+
+class PackLimit(Exception):
+    """A drawn case asks more power than its battery can deliver; the case is drawn again."""
 
 
 def _interp(arr, s):
@@ -234,7 +239,11 @@ def drive(route, truth, nominal, drv, rng, duration_s, idle_start_s, idle_end_s)
             p_l = p_w * eta
             e_rloss += (p_l - p_w) * DT_S
         p_l += tload
-        cur = (ocv - math.sqrt(ocv * ocv - 4.0 * rr * p_l)) / (2.0 * rr)
+        disc = ocv * ocv - 4.0 * rr * p_l
+        if disc < 0.0:
+            # the load is more than the pack can deliver (OCV²/4R): no such drive exists
+            raise PackLimit(f"load {p_l:.0f} W above the pack's {ocv * ocv / (4.0 * rr):.0f} W")
+        cur = (ocv - math.sqrt(disc)) / (2.0 * rr)
         volt = ocv - rr * cur
         # the nominal model on the same drive (for the answer key's effect share)
         pn = (0.5 * RHO * ncda * vm * vm + (nm * G * ncrr * cg if vm > 0.0 else 0.0)
