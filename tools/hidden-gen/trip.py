@@ -43,6 +43,7 @@ STEPS_PER_S = 10
 RHO = 1.2
 G = 9.81
 
+
 class PackLimit(Exception):
     """A drawn case asks more power than its battery can deliver; the case is drawn again."""
 
