@@ -4,7 +4,7 @@
 //! ΔF = c·(m·v²·κ)², c = 1/C_α [rad/N].
 //!
 //! On a log, κ² is the smoothed estimate's square less its noise part
-//! (`Interval::curvature_noise_sq_1pm2`, from two independent heading sources,
+//! (`Interval::curvature_sq_excess_1pm2`, from two independent heading sources,
 //! [`crate::measure::curvature`]): ΔF = c·m²·v⁴·(κ̂² − n²). Its mean is the drag of the true
 //! κ²; on a straight it may be slightly negative in one interval, and averages to zero.
 //!
@@ -41,7 +41,7 @@ impl Effect for Cornering {
     }
     fn apply(&self, p: &[f64], iv: &Interval, _n: &Nominal, adj: &mut Adjust) {
         let mv2 = iv.mass_kg * iv.speed_mps * iv.speed_mps;
-        let k2 = iv.curvature_1pm * iv.curvature_1pm - iv.curvature_noise_sq_1pm2;
+        let k2 = iv.curvature_1pm * iv.curvature_1pm - iv.curvature_sq_excess_1pm2;
         adj.force_n += p[0] * mv2 * mv2 * k2;
     }
     fn explain(&self, p: &[f64], sd: &[f64], _n: &Nominal) -> String {

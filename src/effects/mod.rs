@@ -47,10 +47,10 @@ pub struct Interval {
     pub heading: Heading,
     /// Path curvature [1/m].
     pub curvature_1pm: f64,
-    /// The part of `curvature_1pm`² that is sensor noise [1/m²], estimated from two
-    /// independent heading sources ([`crate::measure::curvature`]); 0 when unknown. The
-    /// cornering drag uses κ² − this.
-    pub curvature_noise_sq_1pm2: f64,
+    /// What `curvature_1pm`² has beyond the path's κ² [1/m²] (sensor noise, and the
+    /// smoothing of `curvature_1pm`), estimated from two independent heading sources
+    /// ([`crate::measure::curvature`]); 0 when unknown. The cornering drag uses κ² − this.
+    pub curvature_sq_excess_1pm2: f64,
     /// Ambient temperature [°C].
     pub ambient_c: f64,
     /// Vehicle mass of the trip [kg] (a trip-level parameter: the nominal mass, a logged
@@ -75,7 +75,7 @@ impl Default for Interval {
             dh_m: 0.0,
             heading: Heading::default(),
             curvature_1pm: 0.0,
-            curvature_noise_sq_1pm2: 0.0,
+            curvature_sq_excess_1pm2: 0.0,
             ambient_c: 20.0,
             mass_kg: 0.0,
             known_aux_w: 0.0,

@@ -19,7 +19,7 @@
 //! (the cross-spectrum estimate of a signal's power from two sensors; Bendat & Piersol,
 //! *Random Data*, 4th ed. 2010, §9.1). As the noise no longer biases it, the two are
 //! smoothed over only σ = 3 m ([`PRODUCT_SIGMA_M`]), which keeps sharp turns sharp. The
-//! excess κ̂² − κ̂₁·κ̂₂ (κ̂ at 10 m) is stored as the interval's `curvature_noise_sq_1pm2`,
+//! excess κ̂² − κ̂₁·κ̂₂ (κ̂ at 10 m) is stored as the interval's `curvature_sq_excess_1pm2`,
 //! which the cornering drag subtracts. The product is
 //! used only when the two sources agree — their smoothed curvatures correlate with r ≥ 0.2
 //! over the moving intervals, which a channel that does not follow the path (stuck, another
@@ -59,14 +59,11 @@ pub struct PathCurvature {
     pub heading_mid_rad: Vec<f64>,
     /// Smoothed curvature κ̂ [1/m].
     pub curvature_1pm: Vec<f64>,
-    /// The part of κ̂² that is noise (and smoothing), κ̂² − κ̂₁·κ̂₂ [1/m²], κ̂₁ and κ̂₂ the two
-    /// sources at [`PRODUCT_SIGMA_M`] (0 with one heading source).
-    pub noise_sq_1pm2: Vec<f64>,
+    /// What κ̂² has beyond the path's κ²: κ̂² − κ̂₁·κ̂₂ [1/m²], κ̂₁ and κ̂₂ the two sources at
+    /// [`PRODUCT_SIGMA_M`] (the noise, and the 10 m smoothing); 0 with one heading source.
+    pub sq_excess_1pm2: Vec<f64>,
     /// Whether the two-source product was used.
     pub two_sources: bool,
-    /// Correlation of the two sources' curvatures over the moving intervals (None with one
-    /// source).
-    pub agreement: Option<f64>,
 }
 
 /// Heading at each row [rad] from the positions, or `None` when the log has none.
@@ -177,42 +174,41 @@ pub fn path_curvature(tel: &Telemetry, ds_m: &[f64], speed_mps: &[f64]) -> PathC
     let n = tel.len();
     let from_positions = position_headings(tel);
     let from_channel = channel_headings(tel);
-    let heading = from_positions
-        .clone()
-        .or_else(|| from_channel.clone())
-        .unwrap_or_else(|| vec![0.0; n]);
+    let none = vec![0.0; n];
+    let heading: &[f64] = from_positions
+        .as_deref()
+        .or(from_channel.as_deref())
+        .unwrap_or(&none);
     let heading_mid_rad = (0..n - 1)
         .map(|k| heading[k] + 0.5 * wrap_pi(heading[k + 1] - heading[k]))
         .collect();
-    let smooth = |h: &[f64]| smooth_over_distance(&raw_curvature(h, ds_m), ds_m, SMOOTHING_SIGMA_M);
-    let curvature_1pm = smooth(&heading);
-    let second = match (&from_positions, &from_channel) {
-        (Some(_), Some(ch)) => Some(smooth(ch)),
+    let smooth =
+        |h: &[f64], sigma_m: f64| smooth_over_distance(&raw_curvature(h, ds_m), ds_m, sigma_m);
+    let curvature_1pm = smooth(heading, SMOOTHING_SIGMA_M);
+    let two_sources = match (&from_positions, &from_channel) {
+        (Some(hp), Some(hc)) => {
+            let k2 = smooth(hc, SMOOTHING_SIGMA_M);
+            let r = correlation(&curvature_1pm, &k2, |i| speed_mps[i] >= MOVING_MPS);
+            (r >= MIN_AGREEMENT).then_some((hp, hc))
+        }
         _ => None,
     };
-    let agreement = second
-        .as_ref()
-        .map(|k2| correlation(&curvature_1pm, k2, |i| speed_mps[i] >= MOVING_MPS));
-    let agree = agreement.is_some_and(|r| r >= MIN_AGREEMENT);
-    let noise_sq_1pm2 = match (&from_positions, &from_channel, agree) {
-        (Some(hp), Some(hc), true) => {
-            let fine =
-                |h: &[f64]| smooth_over_distance(&raw_curvature(h, ds_m), ds_m, PRODUCT_SIGMA_M);
-            let (k1, k2) = (fine(hp), fine(hc));
+    let sq_excess_1pm2 = match two_sources {
+        Some((hp, hc)) => {
+            let (k1, k2) = (smooth(hp, PRODUCT_SIGMA_M), smooth(hc, PRODUCT_SIGMA_M));
             curvature_1pm
                 .iter()
                 .zip(k1.iter().zip(&k2))
                 .map(|(k, (a, b))| k * k - a * b)
                 .collect()
         }
-        _ => vec![0.0; n - 1],
+        None => vec![0.0; n - 1],
     };
     PathCurvature {
         heading_mid_rad,
         curvature_1pm,
-        noise_sq_1pm2,
-        two_sources: agree,
-        agreement,
+        sq_excess_1pm2,
+        two_sources: two_sources.is_some(),
     }
 }
 
@@ -277,7 +273,7 @@ mod tests {
                 for k in range {
                     let k2 = p.curvature_1pm[k] * p.curvature_1pm[k];
                     m[i] += k2 / len;
-                    m[i + 1] += (k2 - p.noise_sq_1pm2[k]) / len;
+                    m[i + 1] += (k2 - p.sq_excess_1pm2[k]) / len;
                 }
             }
         }
@@ -314,7 +310,7 @@ mod tests {
         tel.heading_deg = Some(vec![123.0; tel.len()]);
         let p = path_curvature(&tel, &vec![10.0; v.len()], &v);
         assert!(!p.two_sources);
-        assert!(p.noise_sq_1pm2.iter().all(|&x| x == 0.0));
+        assert!(p.sq_excess_1pm2.iter().all(|&x| x == 0.0));
     }
 
     #[test]

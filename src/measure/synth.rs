@@ -978,7 +978,7 @@ fn synthesize_trip(
                 dh_m: route.elevation_m(s1) - route.elevation_m(s0),
                 heading: Heading::compass_rad(psi),
                 curvature_1pm: kappa,
-                curvature_noise_sq_1pm2: 0.0,
+                curvature_sq_excess_1pm2: 0.0,
                 ambient_c,
                 battery_temp_c: ambient_c,
                 mass_kg: ev.mass_kg,

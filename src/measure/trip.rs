@@ -333,7 +333,7 @@ impl Trip {
         for (k, iv) in intervals.iter_mut().enumerate() {
             iv.heading = Heading::compass_rad(path.heading_mid_rad[k]);
             iv.curvature_1pm = path.curvature_1pm[k];
-            iv.curvature_noise_sq_1pm2 = path.noise_sq_1pm2[k];
+            iv.curvature_sq_excess_1pm2 = path.sq_excess_1pm2[k];
         }
         let mean_pair =
             |c: &Option<Vec<f64>>| c.as_ref().map(|v| (0..n - 1).map(|k| mean(v, k)).collect());
