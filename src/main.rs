@@ -29,7 +29,7 @@ enum Command {
     /// Name the physical effect most likely missing from the model.
     Diagnose(cli::measure::MeasureArgs),
     /// Fit effects to logged trips and write the calibrated vehicle.
-    Calibrate(cli::measure::CalibrateArgs),
+    Calibrate(cli::calibrate::CalibrateArgs),
     /// The loop in one command: diagnose, add the top effect, calibrate, repeat; a table of steps.
     Explain(cli::explain::ExplainArgs),
     /// Monte Carlo of a plan or the closed-loop DP policy under a human driver and traffic.
@@ -89,7 +89,7 @@ fn run(cli: Cli, out: &mut dyn Write) -> anyhow::Result<Outcome> {
         Command::Robustness(args) => done(cli::robustness::run(&args, out)),
         Command::Compare(args) => done(cli::measure::run_compare(&args, out)),
         Command::Diagnose(args) => done(cli::measure::run_diagnose(&args, out)),
-        Command::Calibrate(args) => done(cli::measure::run_calibrate(&args, out)),
+        Command::Calibrate(args) => done(cli::calibrate::run_calibrate(&args, out)),
         Command::Explain(args) => done(cli::explain::run_explain(&args, out)),
         Command::Synth(args) => done(cli::synth::run(&args, out)),
         Command::Presets => done(cli::presets_cmd::list(out)),

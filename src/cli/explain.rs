@@ -10,7 +10,8 @@ use ecotwin::io::staged::Staged;
 use ecotwin::measure::diagnose::DiagnoseSettings;
 use ecotwin::measure::explain::explain;
 
-use super::measure::{load, num, print_notes, split_trips, vehicle_toml, MeasureArgs};
+use super::calibrate::{split_trips, vehicle_toml};
+use super::measure::{load, num, print_notes, MeasureArgs};
 
 #[derive(Debug, Args)]
 pub struct ExplainArgs {

@@ -1,5 +1,6 @@
 //! Command-line interface: parses flags, calls the library, prints. No physics here.
 
+pub mod calibrate;
 pub mod compare;
 pub mod cuesheet;
 pub mod explain;
