@@ -67,6 +67,8 @@ pub enum Error {
     },
     /// A result holds a NaN or an infinity and is not written.
     NonFinite { what: String, key: String },
+    /// No file of a campaign has a measured energy: there is nothing to score against.
+    NothingMeasured { files: String },
     /// The simulation could not proceed (for example, a speed trace the vehicle cannot follow).
     Simulation(String),
     /// An optimiser setting or state is invalid.
@@ -132,6 +134,13 @@ impl fmt::Display for Error {
                 f,
                 "{what}: `{key}` is not a finite number; nothing was written (please report this \
                  with the inputs that produced it)"
+            ),
+            Error::NothingMeasured { files } => write!(
+                f,
+                "no measured energy in {files}: the log has no battery_power_w, nor \
+                 battery_voltage_v with battery_current_a, so there is nothing to score the \
+                 model against; map a power column, or voltage and current, with --mapping \
+                 (docs/measurement.md)"
             ),
             Error::Simulation(m) => write!(f, "simulation: {m}"),
             Error::Optimizer(m) => write!(f, "optimiser: {m}"),

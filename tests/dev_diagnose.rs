@@ -5,10 +5,8 @@
 
 use std::path::{Path, PathBuf};
 
-use ecotwin::measure::corrections::{apply, Corrections};
+use ecotwin::measure::campaign::{read_campaign, CampaignSettings};
 use ecotwin::measure::diagnose::{diagnose, DiagnoseSettings};
-use ecotwin::measure::telemetry::Telemetry;
-use ecotwin::measure::trip::Trip;
 use ecotwin::vehicle::Vehicle;
 
 fn dev_dir() -> Option<PathBuf> {
@@ -31,13 +29,12 @@ fn case(dir: &Path, n: &str) -> (ecotwin::measure::diagnose::Diagnosis, serde_js
         panic!("dev vehicle is a simple EV")
     };
     let model = ecotwin::measure::model::Model::simple(ev).unwrap();
-    let mut trips = Vec::new();
-    for k in 1..=3 {
-        let (tel, _) =
-            Telemetry::from_csv(&dir.join(format!("case_{n}/trip_{k:02}.csv")), None).unwrap();
-        let (fixed, _) = apply(&tel, &Corrections::default()).unwrap();
-        trips.push(Trip::from_telemetry(&fixed, &model, &[]).unwrap());
-    }
+    let files: Vec<_> = (1..=3)
+        .map(|k| dir.join(format!("case_{n}/trip_{k:02}.csv")))
+        .collect();
+    let trips = read_campaign(&files, &model, &CampaignSettings::default())
+        .unwrap()
+        .trips;
     let answers: serde_json::Value = serde_json::from_str(
         &std::fs::read_to_string(dir.join(format!("answers/case_{n}.json"))).unwrap(),
     )

@@ -10,12 +10,12 @@
 //!   third; both sizes within ±25 %.
 
 use ecotwin::effects::EffectSpec;
-use ecotwin::measure::corrections::{self, Corrections};
+use ecotwin::measure::campaign::{read_campaign, CampaignSettings};
+use ecotwin::measure::corrections::Corrections;
 use ecotwin::measure::diagnose::{diagnose, DiagnoseSettings};
 use ecotwin::measure::explain::explain;
 use ecotwin::measure::model::Model;
 use ecotwin::measure::synth::{effect_with_params, synthesize, write_dataset, SynthSettings};
-use ecotwin::measure::telemetry::Telemetry;
 use ecotwin::measure::trip::Trip;
 use ecotwin::vehicle::{presets, SimpleEv, Vehicle};
 
@@ -51,14 +51,11 @@ fn trips(hidden: &[EffectSpec], seed: u64) -> (Model, Vec<Trip>) {
     let model = Model::simple(ev).unwrap();
     let mut corr = Corrections::default();
     corr.elevation_smoothing.sigma_m = 30.0;
-    let trips = files[..4]
-        .iter()
-        .map(|path| {
-            let (tel, _) = Telemetry::from_csv(path, None).unwrap();
-            let (fixed, _) = corrections::apply(&tel, &corr).unwrap();
-            Trip::from_telemetry(&fixed, &model, &[]).unwrap()
-        })
-        .collect();
+    let settings = CampaignSettings {
+        corrections: corr,
+        ..CampaignSettings::default()
+    };
+    let trips = read_campaign(&files[..4], &model, &settings).unwrap().trips;
     (model, trips)
 }
 

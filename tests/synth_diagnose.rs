@@ -1,8 +1,9 @@
 //! Acceptance tests of the diagnosis: for every effect of the registry (and for none), four
 //! synthetic trips with that effect hidden at its default size
 //! ([`ecotwin::measure::synth::default_effect`]) and the development set's sensor trouble go
-//! through the normal path — CSV files in a temporary folder, `Telemetry::from_csv`, the
-//! corrections (elevation smoothed with σ = 30 m), `Trip::from_telemetry` — and then:
+//! through the normal path — CSV files in a temporary folder read by the CLI's campaign chain
+//! ([`ecotwin::measure::campaign::read_campaign`]: import, measured pieces, the corrections
+//! with elevation smoothed over σ = 30 m, the trips) — and then:
 //!
 //! * the diagnosis names the hidden effect first (and nothing for `none`);
 //! * calibrating that effect cuts the mean |trip energy error| by at least 60 % (battery
@@ -20,7 +21,8 @@ use std::process::Command;
 
 use ecotwin::effects::{self, EffectSpec, REGISTRY};
 use ecotwin::measure::calibrate::{calibrate, Calibration};
-use ecotwin::measure::corrections::{self, Corrections};
+use ecotwin::measure::campaign::{read_campaign, CampaignSettings};
+use ecotwin::measure::corrections::Corrections;
 use ecotwin::measure::diagnose::{diagnose, DiagnoseSettings, Diagnosis};
 use ecotwin::measure::model::Model;
 use ecotwin::measure::synth::{default_effect, synthesize, write_dataset, SynthSettings};
@@ -70,16 +72,14 @@ fn run_case(effect: Option<&str>, seed: u64) -> Case {
     let synth = synthesize(&ev, &settings).unwrap();
     let dir = tempfile::tempdir().unwrap();
     let files = write_dataset(dir.path(), &ev, &settings, &synth).unwrap();
-    let corr = corrections();
     let model = Model::simple(ev.clone()).unwrap();
-    let trips: Vec<Trip> = files[..TRIPS]
-        .iter()
-        .map(|path| {
-            let (tel, _report) = Telemetry::from_csv(path, None).unwrap();
-            let (fixed, _log) = corrections::apply(&tel, &corr).unwrap();
-            Trip::from_telemetry(&fixed, &model, &[]).unwrap()
-        })
-        .collect();
+    let settings = CampaignSettings {
+        corrections: corrections(),
+        ..CampaignSettings::default()
+    };
+    let trips = read_campaign(&files[..TRIPS], &model, &settings)
+        .unwrap()
+        .trips;
     let diagnosis = diagnose(&model, &trips, &DiagnoseSettings::default());
     Case {
         ev,

@@ -6,11 +6,12 @@ use std::path::{Path, PathBuf};
 use anyhow::{bail, Result};
 use clap::Args;
 use ecotwin::io::staged::Staged;
+use ecotwin::measure::campaign::{read_campaign, CampaignSettings};
 use ecotwin::measure::compare::compare_with;
-use ecotwin::measure::corrections::{self, Corrections};
+use ecotwin::measure::corrections::Corrections;
 use ecotwin::measure::diagnose::{diagnose, DiagnoseSettings};
 use ecotwin::measure::model::Model;
-use ecotwin::measure::telemetry::{Mapping, Telemetry};
+use ecotwin::measure::telemetry::Mapping;
 use ecotwin::measure::trip::Trip;
 use ecotwin::vehicle::Vehicle;
 use serde::Serialize;
@@ -106,102 +107,45 @@ impl Loaded {
 
 pub(super) fn load(a: &MeasureArgs) -> Result<Loaded> {
     let model = Model::new(&super::load_vehicle(&a.vehicle)?)?;
-    let mapping = load_mapping(a)?;
-    let corr = if a.no_corrections {
-        Corrections::none()
-    } else {
-        match &a.corrections {
-            Some(p) => Corrections::from_toml_file(p)?,
-            None => Corrections::default(),
-        }
-    };
     super::simulate::check_range("--window-s", a.window_s, 1.0, 3600.0)?;
-    let table = match &a.trip_table {
-        Some(p) => ecotwin::measure::trip::read_trip_table(p)?,
-        None => Default::default(),
-    };
-    let mut trips = Vec::new();
-    let mut data_issues = Vec::new();
-    let mut logs = Vec::new();
-    let mut unmeasured = Vec::new();
     let scoring = a.laps.scoring()?;
     let want_laps = a
         .laps
         .wanted(matches!(model.to_vehicle()?, Vehicle::SemCar(_)));
-    let (mut laps, mut trip_file) = (Vec::new(), Vec::new());
-    let mut stems = Vec::new();
-    for path in &a.telemetry {
-        let (tel, report): (Telemetry, _) = Telemetry::from_csv(path, mapping.as_ref())?;
-        if want_laps {
-            laps.push(super::laps::split(&tel, &a.laps)?);
-        }
-        for i in &report.issues {
-            data_issues.push(format!("{}:{}: {}", path.display(), i.line, i.message));
-        }
-        // rows whose speed is not measured are cut out before anything else (never scored)
-        // and a gap the import reported ends a piece (the model does not drive across it)
-        let gaps: Vec<usize> = report
-            .issues_of(ecotwin::measure::telemetry::IssueKind::Gap)
-            .map(|i| i.row)
-            .collect();
-        for piece in tel.measured_pieces(&gaps) {
-            let (fixed, log) = corrections::apply(&piece, &corr)?;
-            for l in log.iter().filter(|l| l.applied && l.rows_changed > 0) {
-                logs.push(format!("{}: {}", piece.name, l.message));
+    let settings = CampaignSettings {
+        mapping: load_mapping(a)?,
+        corrections: if a.no_corrections {
+            Corrections::none()
+        } else {
+            match &a.corrections {
+                Some(p) => Corrections::from_toml_file(p)?,
+                None => Corrections::default(),
             }
-            let logged: Vec<String> = if a.ignore_logged_loads {
-                Vec::new()
-            } else {
-                fixed
-                    .extra
-                    .keys()
-                    .filter(|k| ecotwin::measure::trip::is_known_load(k))
-                    .cloned()
-                    .collect()
-            };
-            let (known, issues) = ecotwin::measure::trip::usable_known_loads(&fixed, &logged);
-            data_issues.extend(issues.iter().map(|m| format!("{}: {m}", piece.name)));
-            let trip = Trip::from_telemetry(&fixed, &model, &known)?;
-            if trip.measured_j.is_none() {
-                data_issues.push(format!(
-                    "{}: no measured energy (no battery_power_w, nor battery_voltage_v with battery_current_a): this trip is not scored",
-                    path.display()
-                ));
-                unmeasured.push(path.display().to_string());
-            }
-            trips.push(trip);
-            trip_file.push(laps.len().saturating_sub(1));
-            stems.push(tel.name.clone());
-        }
-    }
-    let trips = ecotwin::measure::trip::apply_trip_table(trips, &stems, &table, model.mass_kg());
-    let names: Vec<String> = a
-        .telemetry
-        .iter()
-        .filter_map(|p| p.file_stem().map(|s| s.to_string_lossy().into_owned()))
-        .collect();
-    if let Some(t) = table.keys().find(|t| !names.contains(t)) {
-        bail!(
-            "{}: trip `{t}` is not one of the --telemetry files (their names: {})",
-            a.trip_table.as_deref().unwrap_or(Path::new("")).display(),
-            names.join(", ")
-        );
-    }
-    if unmeasured.len() == trips.len() {
-        bail!(
-            "no measured energy in {}: the log has no battery_power_w, nor battery_voltage_v with battery_current_a, \
-             so there is nothing to score the model against; map a power column, or voltage and current, \
-             with --mapping (docs/measurement.md)",
-            unmeasured.join(", ")
-        );
-    }
+        },
+        use_logged_loads: !a.ignore_logged_loads,
+        trip_table: match &a.trip_table {
+            Some(p) => ecotwin::measure::trip::read_trip_table(p)?,
+            None => Default::default(),
+        },
+        trip_table_file: a.trip_table.clone(),
+        laps: if want_laps {
+            Some(a.laps.settings()?)
+        } else {
+            None
+        },
+    };
+    let c = read_campaign(&a.telemetry, &model, &settings)?;
     Ok(Loaded {
         model,
-        trips,
-        data_issues,
-        corrections: logs,
-        laps,
-        trip_file,
+        trips: c.trips,
+        data_issues: c.data_issues,
+        corrections: c.corrections,
+        laps: c
+            .laps
+            .into_iter()
+            .map(|(file, split)| super::laps::FileLaps { file, split })
+            .collect(),
+        trip_file: c.trip_file,
         scoring,
     })
 }

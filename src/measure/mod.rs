@@ -155,6 +155,7 @@ pub use telemetry::{
 };
 
 pub mod calibrate;
+pub mod campaign;
 pub mod choice;
 pub mod compare;
 pub mod crossval;
