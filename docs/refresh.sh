@@ -132,7 +132,7 @@ section_validation_bmw() {
         run "$e" compare --vehicle bmw-i3 --mapping bmw-i3 --telemetry Trip*.csv
         run "$e" calibrate --vehicle bmw-i3 --mapping bmw-i3 --telemetry Trip*.csv --out cal.toml
         run "$e" calibrate --vehicle bmw-i3 --mapping bmw-i3 --telemetry Trip*.csv --effects road_load,aux --trip-payload-sd-kg 100 --out cal-payload.toml
-        for fx in road_load,aux aux; do
+        for fx in road_load,aux aux aux,ambient_road_load road_load,aux,ambient_road_load; do
             run "$e" calibrate --vehicle bmw-i3 --mapping bmw-i3 --telemetry Trip*.csv --effects "$fx" --cv loo --out "cal-$fx.toml"
         done
         run "$e" calibrate --vehicle bmw-i3 --mapping bmw-i3 --telemetry Trip*.csv --cv loo --out cal-default.toml

@@ -304,6 +304,7 @@ effect_tests! {
     drive_efficiency_is_diagnosed_and_calibrated => "drive_efficiency",
     battery_resistance_is_diagnosed_and_calibrated => "battery_resistance",
     road_load_is_diagnosed_and_calibrated => "road_load",
+    ambient_road_load_is_diagnosed_and_calibrated => "ambient_road_load",
 }
 
 #[test]

@@ -9,6 +9,7 @@
 //! (docs/measurement.md, "Adding an effect").
 
 pub mod aero;
+pub mod ambient_road_load;
 pub mod aux;
 pub mod battery_resistance;
 pub mod climate;
@@ -399,6 +400,7 @@ pub static REGISTRY: &[&dyn Effect] = &[
     &drive_efficiency::DriveEfficiency,
     &battery_resistance::BatteryResistance,
     &road_load::RoadLoad,
+    &ambient_road_load::AmbientRoadLoad,
     &rolling::Rolling,
     &aero::Aero,
     &drivetrain_loss::DrivetrainLoss,

@@ -390,6 +390,7 @@ pub fn effect_with_params(
         "regen_decel" => &[("alpha_mps2", 0.3)],
         "drive_efficiency" => &[("factor", 0.85)],
         "battery_resistance" => &[("extra_ohm", 0.15)],
+        "ambient_road_load" => &[("crr_temp_coeff_per_k", 0.012)],
         _ => &[],
     };
     let road_load = [
