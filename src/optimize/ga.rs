@@ -1,6 +1,7 @@
 //! Genetic algorithm for pulse-and-glide throttle plans (the published GA study of the
-//! reference car, PHYSICS.md §A.1): the solver. The problem (ψ, [`LapProblem`]) is in
-//! [`super::problem`], the loop in [`super::executor`], the encoding in [`super::encoding`].
+//! "Leto" reference car, cited in docs/model.md §9): the solver. The problem (ψ,
+//! [`LapProblem`]) is in [`super::problem`], the loop in [`super::executor`], the encoding in
+//! [`super::encoding`].
 //!
 //! # Algorithm (argmin shape)
 //!
