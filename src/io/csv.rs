@@ -51,14 +51,26 @@ impl<'a> Rows<'a> {
     /// are skipped — and returns its (1-based number, byte offset). The caller reads the line
     /// and then calls [`Rows::done`] with its end. Lines are cut at ASCII bytes, so every
     /// slice of the text is valid UTF-8.
-    #[inline]
+    #[inline(always)]
     fn next_start(&mut self) -> Option<(usize, usize)> {
-        let bytes = self.text.as_bytes();
         // the common case first: a line that starts with a digit holds data
-        if bytes.get(self.start).is_some_and(u8::is_ascii_digit) {
+        if self
+            .text
+            .as_bytes()
+            .get(self.start)
+            .is_some_and(u8::is_ascii_digit)
+        {
             self.line_no += 1;
             return Some((self.line_no, self.start));
         }
+        self.next_start_skipping()
+    }
+
+    /// [`Rows::next_start`] from a line that does not start with a digit: blank lines and
+    /// comments are skipped.
+    #[inline(never)]
+    fn next_start_skipping(&mut self) -> Option<(usize, usize)> {
+        let bytes = self.text.as_bytes();
         while self.start < bytes.len() {
             let start = self.start;
             self.line_no += 1;
@@ -171,14 +183,44 @@ fn cell_end(bytes: &[u8], mut j: usize, delim: u8) -> usize {
 /// The plain decimal at the start of `bytes` — an optional sign, digits and at most one `.` —
 /// as (its value when it has 1 to 15 digits, its length in bytes). With at most 15 digits
 /// the mantissa is an exact integer and the power of ten is exact, so their quotient is the
-/// correctly rounded value (Clinger's fast path); longer digit strings give `None`.
-#[inline]
+/// correctly rounded value (Clinger's fast path); longer digit strings give `None`. The
+/// common case — up to seven digits before and after the point, with eight bytes to read
+/// at each — takes the digits eight bytes at a time ([`digit_run`]); the rest is read byte
+/// by byte ([`plain_decimal_bytewise`]), with the same result.
+#[inline(always)]
 fn plain_decimal_prefix(bytes: &[u8]) -> (Option<f64>, usize) {
     let (neg, sign_len) = match bytes.first() {
         Some(b'-') => (true, 1),
         Some(b'+') => (false, 1),
         _ => (false, 0),
     };
+    let Some((n_int, int)) = word_at(bytes, sign_len).map(digit_run) else {
+        return plain_decimal_bytewise(bytes, neg, sign_len);
+    };
+    let mut j = sign_len + n_int;
+    // fewer than eight digits: the byte after them is in the word just read
+    let (mantissa, n_digits, frac_digits) = match bytes[j..].first() {
+        _ if n_int == 8 => return plain_decimal_bytewise(bytes, neg, sign_len),
+        Some(b'.') => match word_at(bytes, j + 1).map(digit_run) {
+            Some((n_frac, frac)) if n_frac < 8 => {
+                j += 1 + n_frac;
+                (int * POW10_U64[n_frac] + frac, n_int + n_frac, n_frac)
+            }
+            _ => return plain_decimal_bytewise(bytes, neg, sign_len),
+        },
+        _ => (int, n_int, 0),
+    };
+    if n_digits == 0 {
+        return (None, j);
+    }
+    // below 10¹⁴: exact as an i64 and as an f64 (one instruction to convert, not six)
+    let v = mantissa as i64 as f64 / POW10[frac_digits];
+    (Some(if neg { -v } else { v }), j)
+}
+
+/// [`plain_decimal_prefix`] one byte at a time, after a sign of `sign_len` bytes.
+#[inline(never)]
+fn plain_decimal_bytewise(bytes: &[u8], neg: bool, sign_len: usize) -> (Option<f64>, usize) {
     let mut mantissa: u64 = 0;
     let mut point = None;
     let mut j = sign_len;
@@ -203,6 +245,40 @@ fn plain_decimal_prefix(bytes: &[u8]) -> (Option<f64>, usize) {
     (Some(if neg { -v } else { v }), j)
 }
 
+/// Powers of ten below 10⁸ as integers.
+const POW10_U64: [u64; 8] = [1, 10, 100, 1000, 10_000, 100_000, 1_000_000, 10_000_000];
+
+/// The ASCII digits at the start of the word `w` (its first byte the lowest, as
+/// [`word_at`] reads it): (how many, 0 to 8; their value as a decimal integer). SWAR: a byte
+/// is a digit when its high nibble is 3 and its low nibble plus 6 stays below 16; the digits
+/// are then combined in pairs, fours and eights by three multiplications (the method of
+/// Lemire's fast_float, `parse_eight_digits_unrolled`).
+#[inline]
+fn digit_run(w: u64) -> (usize, u64) {
+    const HIGH_NIBBLES: u64 = 0xF0F0_F0F0_F0F0_F0F0;
+    const LOW_NIBBLES: u64 = 0x0F0F_0F0F_0F0F_0F0F;
+    const ZEROS: u64 = 0x3030_3030_3030_3030;
+    const SEVENS: u64 = 0x7070_7070_7070_7070;
+    // each byte of `z` is 0 for a digit and has a bit of 0xF0 set otherwise
+    let z =
+        ((w & HIGH_NIBBLES) ^ ZEROS) | (((w & LOW_NIBBLES) + 0x0606_0606_0606_0606) & HIGH_NIBBLES);
+    let non_digit = (z | ((z & SEVENS) + SEVENS)) & HIGHS;
+    let n = (non_digit.trailing_zeros() / 8) as usize;
+    if n == 0 {
+        return (0, 0);
+    }
+    // the digits' values in the top n bytes, zeros (leading zeros) below them; a borrow of
+    // the subtraction only runs upwards, from the bytes shifted out
+    let mut v = w.wrapping_sub(ZEROS) << (8 * (8 - n));
+    v = v.wrapping_mul(10).wrapping_add(v >> 8);
+    const MASK: u64 = 0x0000_00FF_0000_00FF;
+    const MUL1: u64 = 100 + (1_000_000 << 32);
+    const MUL2: u64 = 1 + (10_000 << 32);
+    let v1 = (v & MASK).wrapping_mul(MUL1);
+    let v2 = ((v >> 16) & MASK).wrapping_mul(MUL2);
+    (n, u64::from((v1.wrapping_add(v2) >> 32) as u32))
+}
+
 /// Parses a number cell. Plain decimals of up to 15 digits (`-12.375`, `0`, `1369`) take
 /// Clinger's fast path ([`plain_decimal_prefix`]) and everything else (exponents, `inf`,
 /// long digit strings) goes to the standard library's parser, so the result is always the
@@ -215,52 +291,53 @@ pub fn parse_f64(cell: &[u8]) -> Option<f64> {
     }
 }
 
-/// Most columns the one-pass row reader ([`plain_row`]) holds at once.
-const PLAIN_ROW_COLUMNS: usize = 8;
-
 /// Reads the row at `start` when it is plain: every wanted cell a plain decimal of 1 to 15
 /// digits (no blanks, quotes or exponents) ending at the delimiter or the line's end (`\n`,
-/// `\r\n` or the text's end). Returns the values by column slot and the offset of the row's
-/// end (for [`Rows::done`]); `None` sends the row to the general reader, which gives the
-/// same values for a plain row (a trimmed, unquoted cell through [`parse_f64`]) and the
-/// error for a bad one. The delimiter must not be a byte of a number.
+/// `\r\n` or the text's end). Pushes the values onto their columns (by slot) and returns the
+/// offset of the row's end (for [`Rows::done`]); `None` sends the row to the general reader
+/// (the caller first drops what this row pushed), which gives the same values for a plain
+/// row (a trimmed, unquoted cell through [`parse_f64`]) and the error for a bad one. The
+/// delimiter must not be a byte of a number.
 #[inline]
 fn plain_row(
     bytes: &[u8],
     start: usize,
     delim: u8,
     slot_of: &[Option<usize>],
-) -> Option<([f64; PLAIN_ROW_COLUMNS], usize)> {
-    let mut values = [0.0; PLAIN_ROW_COLUMNS];
+    columns: &mut [(String, Vec<f64>)],
+) -> Option<usize> {
     let mut j = start;
-    for (col, slot) in slot_of.iter().enumerate() {
+    let Some((last, wanted)) = slot_of.split_last() else {
+        return None;
+    };
+    for slot in wanted {
         match slot {
             Some(slot) => {
                 let (v, used) = plain_decimal_prefix(&bytes[j..]);
-                values[*slot] = v?;
+                columns[*slot].1.push(v?);
                 j += used;
             }
             // a cell that is not read is only split
             None => j = cell_end(bytes, j, delim),
         }
-        let last = col + 1 == slot_of.len();
-        match bytes.get(j) {
-            Some(&c) if c == delim && !last => j += 1,
-            // the rest of the line past the last wanted cell is not read
-            Some(&c) if c == delim => {
-                return Some((
-                    values,
-                    memchr::memchr(b'\n', &bytes[j..]).map_or(bytes.len(), |e| j + e),
-                ));
-            }
-            Some(b'\r') if last && matches!(bytes.get(j + 1), None | Some(b'\n')) => {
-                return Some((values, j + 1));
-            }
-            None | Some(b'\n') if last => return Some((values, j)),
-            _ => return None,
+        if bytes.get(j) != Some(&delim) {
+            return None;
         }
+        j += 1;
     }
-    None
+    // the last cell read: wanted (it is the last wanted one)
+    let (v, used) = plain_decimal_prefix(&bytes[j..]);
+    columns[(*last)?].1.push(v?);
+    j += used;
+    match bytes.get(j) {
+        // the rest of the line past the last wanted cell is not read
+        Some(&c) if c == delim => {
+            Some(memchr::memchr(b'\n', &bytes[j..]).map_or(bytes.len(), |e| j + e))
+        }
+        Some(b'\r') if matches!(bytes.get(j + 1), None | Some(b'\n')) => Some(j + 1),
+        None | Some(b'\n') => Some(j),
+        _ => None,
+    }
 }
 
 impl NumericCsv {
@@ -351,7 +428,6 @@ impl NumericCsv {
         let n_cells = last_wanted.map_or(0, |l| l + 1);
         let plain_rows = plain_rows
             && n_cells > 0
-            && columns.len() <= PLAIN_ROW_COLUMNS
             && !(delim.is_ascii_digit() || matches!(delim, b'.' | b'+' | b'-' | b'\r' | b'\n'));
         while let Some((line_no, start)) = rows.next_start() {
             if lines.len() == MAX_ROWS {
@@ -364,13 +440,14 @@ impl NumericCsv {
                 });
             }
             if plain_rows {
-                if let Some((values, end)) = plain_row(bytes, start, delim, &slot_of[..n_cells]) {
-                    for ((_, column), v) in columns.iter_mut().zip(values) {
-                        column.push(v);
-                    }
+                if let Some(end) = plain_row(bytes, start, delim, &slot_of[..n_cells], &mut columns)
+                {
                     rows.done(end);
                     lines.push(line_no);
                     continue;
+                }
+                for (_, column) in &mut columns {
+                    column.truncate(lines.len());
                 }
             }
             let bad = |idx: usize, message: String| Error::BadValue {
@@ -621,6 +698,45 @@ mod tests {
         }
         for bad in ["", "-", ".", "1.2.3", "1,5", "abc", "--1"] {
             assert_eq!(parse_f64(bad.as_bytes()), bad.parse().ok(), "{bad}");
+        }
+    }
+
+    #[test]
+    fn a_digit_run_is_read_eight_bytes_at_a_time() {
+        // digits next to the bytes just outside '0'..'9' (a nibble test that is off by one
+        // would take them), high bytes, zeros; the run and its value against a byte loop
+        let alphabet = [
+            b'0',
+            b'9',
+            b'5',
+            b'/',
+            b':',
+            b'.',
+            b',',
+            0,
+            0x80,
+            0xB9,
+            0x39 + 0x80,
+        ];
+        let mut state: u64 = 0x5851_F42D_4C95_7F2D;
+        for _ in 0..50_000 {
+            state = state
+                .wrapping_mul(6_364_136_223_846_793_005)
+                .wrapping_add(1_442_695_040_888_963_407);
+            let digits_first = (state >> 61) as usize + (state >> 60 & 1) as usize * 4;
+            let word: [u8; 8] = std::array::from_fn(|k| {
+                let pick = (state >> (3 * k + 8)) as usize;
+                if k < digits_first {
+                    b'0' + (pick % 10) as u8
+                } else {
+                    alphabet[pick % alphabet.len()]
+                }
+            });
+            let n = word.iter().take_while(|b| b.is_ascii_digit()).count();
+            let value = word[..n]
+                .iter()
+                .fold(0u64, |v, b| v * 10 + u64::from(b - b'0'));
+            assert_eq!(digit_run(u64::from_le_bytes(word)), (n, value), "{word:?}");
         }
     }
 
