@@ -253,13 +253,9 @@ pub fn simulate_backward(
         &format!("speed trace `{}`", trace.name),
         trace.time_s.len() as f64,
     )?;
-    let flat;
     let road = match road {
-        Some(r) => r,
-        None => {
-            flat = Track::flat("flat", trace.total_distance_m().unwrap_or(1.0));
-            &flat
-        }
+        Some(r) => Road::Track(r),
+        None => Road::Flat,
     };
     Ok(match vehicle {
         Vehicle::SimpleEv(ev) => backward_drivetrain(ev, trace, road, opts),
@@ -268,29 +264,91 @@ pub fn simulate_backward(
     })
 }
 
-/// The intervals of a trace on a road, for a vehicle of mass `mass_kg` (docs/model.md §11).
-fn intervals<'a>(
-    trace: &'a SpeedTrace,
-    road: &'a Track,
+/// The road of a backward run: a track followed from its start, or a flat straight road
+/// (elevation and curvature 0 everywhere: nothing to look up).
+#[derive(Clone, Copy)]
+enum Road<'a> {
+    Track(&'a Track),
+    Flat,
+}
+
+impl Road<'_> {
+    /// (elevation [m], curvature [1/m]) at distance `s_m`.
+    #[inline(always)]
+    fn at(self, s_m: f64) -> (f64, f64) {
+        match self {
+            Road::Track(t) => {
+                let p = t.at(s_m);
+                (p.elevation_m, p.curvature_1pm)
+            }
+            Road::Flat => (0.0, 0.0),
+        }
+    }
+
+    /// Elevation at distance `s_m` [m].
+    fn elevation_m(self, s_m: f64) -> f64 {
+        self.at(s_m).0
+    }
+
+    /// The name a summary gives the road.
+    fn name(self) -> String {
+        match self {
+            Road::Track(t) => t.meta.name.clone(),
+            Road::Flat => "flat".into(),
+        }
+    }
+}
+
+/// The intervals of a trace on a road, for a vehicle of mass `mass_kg` (docs/model.md §11),
+/// with the index of each interval's first sample.
+struct Intervals<'a> {
+    time_s: &'a [f64],
+    speed_mps: &'a [f64],
+    road: Road<'a>,
     mass_kg: f64,
-) -> impl Iterator<Item = (usize, Interval)> + 'a {
-    let mut s = 0.0;
-    // the road at the interval's start: where the previous interval ended (one lookup each)
-    let mut p0 = road.at(s);
-    (0..trace.time_s.len() - 1).map(move |k| {
-        let dt = trace.time_s[k + 1] - trace.time_s[k];
-        let (v0, v1) = (trace.speed_mps[k], trace.speed_mps[k + 1]);
-        let ds = 0.5 * (v0 + v1) * dt;
-        s += ds;
-        let p1 = road.at(s);
-        let iv = Interval {
-            curvature_1pm: p0.curvature_1pm,
-            trip_time_s: trace.time_s[k] + 0.5 * dt - trace.time_s[0],
-            ..Interval::from_speeds(dt, v0, v1, p1.elevation_m - p0.elevation_m, mass_kg)
+    k: usize,
+    /// Distance travelled at sample k [m].
+    s_m: f64,
+    /// The road at sample k: where the previous interval ended (one lookup each).
+    at_s: (f64, f64),
+}
+
+fn intervals<'a>(trace: &'a SpeedTrace, road: Road<'a>, mass_kg: f64) -> Intervals<'a> {
+    let n = trace.time_s.len().min(trace.speed_mps.len());
+    Intervals {
+        time_s: &trace.time_s[..n],
+        speed_mps: &trace.speed_mps[..n],
+        road,
+        mass_kg,
+        k: 0,
+        s_m: 0.0,
+        at_s: road.at(0.0),
+    }
+}
+
+impl Iterator for Intervals<'_> {
+    type Item = (usize, Interval);
+
+    #[inline(always)]
+    fn next(&mut self) -> Option<(usize, Interval)> {
+        let k = self.k;
+        let (&[t0, t1], &[v0, v1]) = (self.time_s.get(k..k + 2)?, self.speed_mps.get(k..k + 2)?)
+        else {
+            return None;
         };
-        p0 = p1;
-        (k, iv)
-    })
+        self.k += 1;
+        let dt = t1 - t0;
+        let ds = 0.5 * (v0 + v1) * dt;
+        self.s_m += ds;
+        let (h0, curvature_1pm) = self.at_s;
+        self.at_s = self.road.at(self.s_m);
+        let iv = Interval {
+            curvature_1pm,
+            trip_time_s: t0 + 0.5 * dt - self.time_s[0],
+            ..Interval::from_speeds(dt, v0, v1, self.at_s.0 - h0, self.mass_kg)
+        };
+        Some((k, iv))
+    }
 }
 
 /// Events that repeat over many intervals become one violation: how many, and the first.
@@ -331,7 +389,7 @@ struct Totals {
 
 fn finish(
     vehicle: &str,
-    road: &Track,
+    road: Road,
     trace_name: &str,
     ledger: Ledger,
     t: Totals,
@@ -341,7 +399,7 @@ fn finish(
     let chem = ledger.get(Flow::BatteryChemical);
     Summary {
         vehicle: vehicle.into(),
-        track: road.meta.name.clone(),
+        track: road.name(),
         strategy: trace_name.into(),
         energy_j: energy,
         battery_chemical_energy_j: chem,
@@ -377,7 +435,7 @@ fn finish(
 fn backward_drivetrain<D: Drivetrain + ?Sized>(
     d: &D,
     trace: &SpeedTrace,
-    road: &Track,
+    road: Road,
     opts: &SimOptions,
 ) -> (Summary, Trace) {
     let m = d.mass_kg();
@@ -514,7 +572,7 @@ fn drivetrain_efficiency(wheel_w: f64, dc_w: f64) -> f64 {
 fn backward_sem(
     car: &SemCar,
     trace: &SpeedTrace,
-    road: &Track,
+    road: Road,
     opts: &SimOptions,
 ) -> (Summary, Trace) {
     let m = car.body.mass_kg();
