@@ -108,7 +108,7 @@ fn run(cli: Cli, out: &mut dyn Write) -> anyhow::Result<Outcome> {
 }
 
 fn main() -> ExitCode {
-    let cli = parse_command_line();
+    let cli = Cli::parse();
     let stdout = std::io::stdout();
     let mut out = stdout.lock();
     match run(cli, &mut out).and_then(|o| out.flush().map(|()| o).map_err(Into::into)) {
@@ -124,17 +124,4 @@ fn main() -> ExitCode {
             ExitCode::FAILURE
         }
     }
-}
-
-/// The command line, parsed exactly as `Cli::parse` does (the same errors, `--help` and
-/// `--version`), except that the command tree is not dropped: freeing its thousands of small
-/// allocations cost 0.12 M instructions, a quarter of a backward UDDS run's CLI work, and the
-/// process ends soon after (docs/benchmarks.md (b2)).
-fn parse_command_line() -> Cli {
-    use clap::{CommandFactory, FromArgMatches};
-    let mut cmd = std::mem::ManuallyDrop::new(Cli::command());
-    let mut matches = cmd
-        .try_get_matches_from_mut(std::env::args_os())
-        .unwrap_or_else(|e| e.exit());
-    Cli::from_arg_matches_mut(&mut matches).unwrap_or_else(|e| e.format(&mut cmd).exit())
 }
