@@ -529,6 +529,14 @@ impl NumericCsv {
             .map(|(_, v)| v.as_slice())
     }
 
+    /// A column that was read, moved out (no copy); None when absent or already taken.
+    pub fn take_column(&mut self, name: &str) -> Option<Vec<f64>> {
+        let (_, values) = self.columns.iter_mut().find(|(n, _)| n == name)?;
+        let values = std::mem::take(values);
+        self.columns.retain(|(n, _)| n != name);
+        Some(values)
+    }
+
     /// Checks that every value of a column lies in `[lo, hi]`, naming the first offending
     /// line; `what` says what the column holds ("an elevation [m]").
     pub fn check_range(&self, name: &str, lo: f64, hi: f64, what: &str) -> Result<()> {

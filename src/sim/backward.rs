@@ -65,7 +65,7 @@ impl SpeedTrace {
             .into_iter()
             .find(|c| header.iter().any(|h| h == c));
         let optional: Vec<&str> = speed_column.into_iter().chain(["elevation_m"]).collect();
-        let csv = NumericCsv::parse(path, text, ',', &["time_s"], &optional, CYCLE_SCHEMA)?;
+        let mut csv = NumericCsv::parse(path, text, ',', &["time_s"], &optional, CYCLE_SCHEMA)?;
         csv.check_increasing("time_s")?;
         csv.check_range("time_s", -1e11, 1e11, "a time [s]")?;
         csv.check_range(
@@ -93,13 +93,12 @@ impl SpeedTrace {
             MAX_SPEED_MPS / factor,
             &format!("a speed (at most {MAX_SPEED_MPS} m/s) in the column's unit"),
         )?;
-        let speed: Vec<f64> = csv
-            .column(column)
-            .unwrap_or_default()
-            .iter()
-            .map(|x| x * factor)
-            .collect();
-        let time_s = csv.column("time_s").unwrap_or_default().to_vec();
+        // the columns are moved out of the table, the speeds converted in place
+        let mut speed = csv.take_column(column).unwrap_or_default();
+        for x in &mut speed {
+            *x *= factor;
+        }
+        let time_s = csv.take_column("time_s").unwrap_or_default();
         if time_s.len() < 2 {
             return Err(Error::BadValue {
                 path: path.into(),
@@ -128,7 +127,7 @@ impl SpeedTrace {
                 .unwrap_or_default(),
             time_s,
             speed_mps: speed,
-            elevation_m: csv.column("elevation_m").map(|e| e.to_vec()),
+            elevation_m: csv.take_column("elevation_m"),
         })
     }
 
