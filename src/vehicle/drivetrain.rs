@@ -126,6 +126,7 @@ pub trait Drivetrain {
 
 /// Pack current for terminal power `power_w`, with the fallback P/E (flagged) when the pack
 /// cannot deliver it.
+#[inline]
 fn current_or_fallback(th: &PackThevenin, power_w: f64) -> (f64, bool) {
     match crate::vehicle::simple_ev::ocv_r_current_a(th.source_v, th.resistance_ohm, power_w) {
         Some(i) => (i, false),
@@ -135,6 +136,7 @@ fn current_or_fallback(th: &PackThevenin, power_w: f64) -> (f64, bool) {
 
 /// Terminal power (E − r·I)·I at pack current I, with I held below E/2r (the maximum-power
 /// current), so that a larger current bound never means less power.
+#[inline]
 pub fn pack_power_at_current_w(th: &PackThevenin, current_a: f64) -> f64 {
     let i = if th.resistance_ohm > 0.0 {
         current_a.min(th.source_v / (2.0 * th.resistance_ohm))
@@ -146,6 +148,7 @@ pub fn pack_power_at_current_w(th: &PackThevenin, current_a: f64) -> f64 {
 
 impl DriveOutcome {
     /// Fills in the battery side from the terminal power.
+    #[inline]
     pub fn with_battery(mut self, th: &PackThevenin, battery_power_w: f64) -> Self {
         let (i, bad) = current_or_fallback(th, battery_power_w);
         self.battery_power_w = battery_power_w;
@@ -166,6 +169,7 @@ impl Drivetrain for SimpleEv {
     fn inertial_mass_kg(&self) -> f64 {
         SimpleEv::inertial_mass_kg(self)
     }
+    #[inline]
     fn road_load(&self, speed_mps: f64, sin_grade: f64, cos_grade: f64) -> RoadLoad {
         let (rolling_n, aero_n, grade_n) = self.road_forces_n(speed_mps, sin_grade, cos_grade);
         RoadLoad {
@@ -186,6 +190,7 @@ impl Drivetrain for SimpleEv {
     fn pack_limits(&self) -> CurrentWindow {
         CurrentWindow::UNLIMITED
     }
+    #[inline]
     fn thevenin(&self, _s: &PackState) -> PackThevenin {
         PackThevenin {
             source_v: self.battery_ocv_v,
@@ -193,6 +198,7 @@ impl Drivetrain for SimpleEv {
             ocv_v: self.battery_ocv_v,
         }
     }
+    #[inline]
     fn step_pack(&self, s: &PackState, current_a: f64, dt_s: f64) -> PackState {
         PackState {
             soc: s.soc - current_a * dt_s / (3600.0 * self.battery_capacity_ah),
@@ -217,6 +223,7 @@ impl Drivetrain for SimpleEv {
     }
     /// Traction: the wheel power of the largest battery power in the window; regeneration:
     /// the wheel power of the most negative one (unlimited without a window).
+    #[inline]
     fn capability(&self, speed_mps: f64, th: &PackThevenin, window: CurrentWindow) -> Capability {
         let inv_v = 1.0 / speed_mps.max(1e-6);
         let p_max = pack_power_at_current_w(th, window.max_a);
@@ -232,6 +239,7 @@ impl Drivetrain for SimpleEv {
             regen_max_n,
         }
     }
+    #[inline]
     fn drive(
         &self,
         wheel_force_n: f64,
