@@ -23,6 +23,7 @@ pub struct NumericCsv {
 }
 
 /// A cursor over the lines of a text, for one pass over its bytes.
+#[derive(Clone, Copy)]
 struct Rows<'a> {
     text: &'a str,
     /// Byte offset of the next line.
@@ -291,6 +292,44 @@ pub fn parse_f64(cell: &[u8]) -> Option<f64> {
     }
 }
 
+/// Reads rows with [`plain_row`] for as long as they are plain (and fewer than [`MAX_ROWS`]),
+/// pushing each row's values and line; stops before the first row that is not, which
+/// `rows` then returns next, for the general reader. In a function of its own, the loop
+/// keeps its state in registers.
+#[inline(never)]
+fn read_plain_rows(
+    rows: &mut Rows,
+    delim: u8,
+    slot_of: &[Option<usize>],
+    columns: &mut [(String, Vec<f64>)],
+    lines: &mut Vec<usize>,
+) {
+    let bytes = rows.text.as_bytes();
+    loop {
+        let before = *rows;
+        let Some((line_no, start)) = rows.next_start() else {
+            return;
+        };
+        if lines.len() == MAX_ROWS {
+            *rows = before;
+            return;
+        }
+        match plain_row(bytes, start, delim, slot_of, columns) {
+            Some(end) => {
+                rows.done(end);
+                lines.push(line_no);
+            }
+            None => {
+                for (_, column) in columns.iter_mut() {
+                    column.truncate(lines.len());
+                }
+                *rows = before;
+                return;
+            }
+        }
+    }
+}
+
 /// Reads the row at `start` when it is plain: every wanted cell a plain decimal of 1 to 15
 /// digits (no blanks, quotes or exponents) ending at the delimiter or the line's end (`\n`,
 /// `\r\n` or the text's end). Pushes the values onto their columns (by slot) and returns the
@@ -429,7 +468,19 @@ impl NumericCsv {
         let plain_rows = plain_rows
             && n_cells > 0
             && !(delim.is_ascii_digit() || matches!(delim, b'.' | b'+' | b'-' | b'\r' | b'\n'));
-        while let Some((line_no, start)) = rows.next_start() {
+        loop {
+            if plain_rows {
+                read_plain_rows(
+                    &mut rows,
+                    delim,
+                    &slot_of[..n_cells],
+                    &mut columns,
+                    &mut lines,
+                );
+            }
+            let Some((line_no, start)) = rows.next_start() else {
+                break;
+            };
             if lines.len() == MAX_ROWS {
                 return Err(Error::TooLarge {
                     context: format!("{}:{line_no}", path.display()),
@@ -438,17 +489,6 @@ impl NumericCsv {
                     limit: MAX_ROWS,
                     hint: "split the file".into(),
                 });
-            }
-            if plain_rows {
-                if let Some(end) = plain_row(bytes, start, delim, &slot_of[..n_cells], &mut columns)
-                {
-                    rows.done(end);
-                    lines.push(line_no);
-                    continue;
-                }
-                for (_, column) in &mut columns {
-                    column.truncate(lines.len());
-                }
             }
             let bad = |idx: usize, message: String| Error::BadValue {
                 path: path.into(),
