@@ -292,6 +292,28 @@ pub fn parse_f64(cell: &[u8]) -> Option<f64> {
     }
 }
 
+/// The first index `i` where `bad(a[i], b[i])` holds (`a` and `b` of one length). Eight
+/// pairs at a time, with no early exit inside the eight (a loop the compiler vectorises),
+/// then one by one in the eight that holds it.
+#[inline]
+fn first_where(a: &[f64], b: &[f64], bad: impl Fn(f64, f64) -> bool) -> Option<usize> {
+    const CHUNK: usize = 8;
+    let n = a.len().min(b.len());
+    let (a, b) = (&a[..n], &b[..n]);
+    let mut start = 0;
+    for (ca, cb) in a.chunks_exact(CHUNK).zip(b.chunks_exact(CHUNK)) {
+        if ca
+            .iter()
+            .zip(cb)
+            .fold(false, |any, (&x, &y)| any | bad(x, y))
+        {
+            break;
+        }
+        start += CHUNK;
+    }
+    (start..n).find(|&i| bad(a[i], b[i]))
+}
+
 /// Reads rows with [`plain_row`] for as long as they are plain (and fewer than [`MAX_ROWS`]),
 /// pushing each row's values and line; stops before the first row that is not, which
 /// `rows` then returns next, for the general reader. In a function of its own, the loop
@@ -581,7 +603,7 @@ impl NumericCsv {
     /// line; `what` says what the column holds ("an elevation [m]").
     pub fn check_range(&self, name: &str, lo: f64, hi: f64, what: &str) -> Result<()> {
         if let Some(col) = self.column(name) {
-            if let Some(i) = col.iter().position(|&v| !(lo..=hi).contains(&v)) {
+            if let Some(i) = first_where(col, col, |v, _| !(lo..=hi).contains(&v)) {
                 return Err(Error::BadValue {
                     path: self.path.clone(),
                     line: self.lines[i],
@@ -600,23 +622,26 @@ impl NumericCsv {
 
     /// Checks that a column is strictly increasing, naming the first offending line.
     pub fn check_increasing(&self, name: &str) -> Result<()> {
-        if let Some(col) = self.column(name) {
-            for i in 1..col.len() {
-                if col[i] <= col[i - 1] {
-                    return Err(Error::BadValue {
-                        path: self.path.clone(),
-                        line: self.lines[i],
-                        column: name.into(),
-                        message: format!(
-                            "{} does not increase (previous row {}): expected strictly increasing values",
-                            col[i],
-                            col[i - 1]
-                        ),
-                    });
-                }
-            }
+        let Some(col) = self.column(name) else {
+            return Ok(());
+        };
+        let (prev, next) = (
+            &col[..col.len().saturating_sub(1)],
+            col.get(1..).unwrap_or(&[]),
+        );
+        match first_where(next, prev, |v, before| v <= before) {
+            None => Ok(()),
+            Some(k) => Err(Error::BadValue {
+                path: self.path.clone(),
+                line: self.lines[k + 1],
+                column: name.into(),
+                message: format!(
+                    "{} does not increase (previous row {}): expected strictly increasing values",
+                    col[k + 1],
+                    col[k]
+                ),
+            }),
         }
-        Ok(())
     }
 
     /// Number of data rows.
@@ -746,6 +771,45 @@ mod tests {
         }
         for bad in ["", "-", ".", "1.2.3", "1,5", "abc", "--1"] {
             assert_eq!(parse_f64(bad.as_bytes()), bad.parse().ok(), "{bad}");
+        }
+    }
+
+    #[test]
+    fn checks_find_the_first_bad_row_eight_at_a_time() {
+        // columns of 0 to 40 rows with one or two bad values anywhere (chunk edges included):
+        // the line named is the first bad one's, as a row-by-row scan finds it
+        for n in 0..40usize {
+            for bad in 0..n {
+                for second in [None, Some(n - 1), Some(bad / 2)] {
+                    let mut a: Vec<f64> = (0..n).map(|i| i as f64).collect();
+                    let mut b = vec![1.0; n];
+                    a[bad] = -1.0;
+                    b[bad] = 7.0;
+                    if let Some(j) = second {
+                        a[j] = -1.0;
+                        b[j] = 7.0;
+                    }
+                    let rows: String = a
+                        .iter()
+                        .zip(&b)
+                        .map(|(x, y)| format!("{x},{y}\n"))
+                        .collect();
+                    let c = parse(&format!("a,b\n{rows}")).unwrap();
+                    let line = |e: Error| match e {
+                        Error::BadValue { line, .. } => line,
+                        e => panic!("{e}"),
+                    };
+                    let first_range = (0..n).find(|&i| b[i] > 5.0).unwrap();
+                    let e = c.check_range("b", 0.0, 5.0, "b").unwrap_err();
+                    assert_eq!(line(e), first_range + 2, "{n} {bad} {second:?}");
+                    let first_drop = (1..n).find(|&i| a[i] <= a[i - 1]);
+                    match (c.check_increasing("a"), first_drop) {
+                        (Ok(()), None) => {}
+                        (Err(e), Some(i)) => assert_eq!(line(e), i + 2, "{n} {bad} {second:?}"),
+                        (r, f) => panic!("{n} {bad} {second:?}: {r:?} vs {f:?}"),
+                    }
+                }
+            }
         }
     }
 
