@@ -195,21 +195,42 @@ fn plain_decimal_prefix(bytes: &[u8]) -> (Option<f64>, usize) {
         Some(b'+') => (false, 1),
         _ => (false, 0),
     };
-    let Some((n_int, int)) = word_at(bytes, sign_len).map(digit_run) else {
+    let Some(w) = word_at(bytes, sign_len) else {
         return plain_decimal_bytewise(bytes, neg, sign_len);
     };
-    let mut j = sign_len + n_int;
+    let n_int = digit_count(w);
+    if n_int == 8 {
+        return plain_decimal_bytewise(bytes, neg, sign_len);
+    }
     // fewer than eight digits: the byte after them is in the word just read
-    let (mantissa, n_digits, frac_digits) = match bytes[j..].first() {
-        _ if n_int == 8 => return plain_decimal_bytewise(bytes, neg, sign_len),
-        Some(b'.') => match word_at(bytes, j + 1).map(digit_run) {
-            Some((n_frac, frac)) if n_frac < 8 => {
-                j += 1 + n_frac;
-                (int * POW10_U64[n_frac] + frac, n_int + n_frac, n_frac)
+    let point = sign_len + n_int;
+    let (mantissa, n_digits, frac_digits, j) = if bytes[point] != b'.' {
+        (digits_value(w, n_int), n_int, 0, point)
+    } else {
+        // the point taken out of the word: the digits on both of its sides as one run
+        let below = (1u64 << (8 * n_int)) - 1;
+        let merged = (w & below) | ((w >> 8) & !below);
+        let n_all = digit_count(merged);
+        let n_frac = n_all - n_int;
+        // the merged word ends in a zero byte: at 7 digits the fraction may go on past it
+        if n_all < 7 || !bytes.get(sign_len + 8).is_some_and(u8::is_ascii_digit) {
+            (
+                digits_value(merged, n_all),
+                n_all,
+                n_frac,
+                point + 1 + n_frac,
+            )
+        } else {
+            match word_at(bytes, point + 1).map(digit_run) {
+                Some((n_frac, frac)) if n_frac < 8 => (
+                    digits_value(w, n_int) * POW10_U64[n_frac] + frac,
+                    n_int + n_frac,
+                    n_frac,
+                    point + 1 + n_frac,
+                ),
+                _ => return plain_decimal_bytewise(bytes, neg, sign_len),
             }
-            _ => return plain_decimal_bytewise(bytes, neg, sign_len),
-        },
-        _ => (int, n_int, 0),
+        }
     };
     if n_digits == 0 {
         return (None, j);
@@ -256,6 +277,13 @@ const POW10_U64: [u64; 8] = [1, 10, 100, 1000, 10_000, 100_000, 1_000_000, 10_00
 /// Lemire's fast_float, `parse_eight_digits_unrolled`).
 #[inline]
 fn digit_run(w: u64) -> (usize, u64) {
+    let n = digit_count(w);
+    (n, digits_value(w, n))
+}
+
+/// How many ASCII digits the word `w` starts with (0 to 8): [`digit_run`].
+#[inline(always)]
+fn digit_count(w: u64) -> usize {
     const HIGH_NIBBLES: u64 = 0xF0F0_F0F0_F0F0_F0F0;
     const LOW_NIBBLES: u64 = 0x0F0F_0F0F_0F0F_0F0F;
     const ZEROS: u64 = 0x3030_3030_3030_3030;
@@ -264,20 +292,25 @@ fn digit_run(w: u64) -> (usize, u64) {
     let z =
         ((w & HIGH_NIBBLES) ^ ZEROS) | (((w & LOW_NIBBLES) + 0x0606_0606_0606_0606) & HIGH_NIBBLES);
     let non_digit = (z | ((z & SEVENS) + SEVENS)) & HIGHS;
-    let n = (non_digit.trailing_zeros() / 8) as usize;
+    (non_digit.trailing_zeros() / 8) as usize
+}
+
+/// The value of the first `n` bytes of `w`, ASCII digits: [`digit_run`].
+#[inline(always)]
+fn digits_value(w: u64, n: usize) -> u64 {
     if n == 0 {
-        return (0, 0);
+        return 0;
     }
     // the digits' values in the top n bytes, zeros (leading zeros) below them; a borrow of
     // the subtraction only runs upwards, from the bytes shifted out
-    let mut v = w.wrapping_sub(ZEROS) << (8 * (8 - n));
+    let mut v = w.wrapping_sub(0x3030_3030_3030_3030) << (8 * (8 - n));
     v = v.wrapping_mul(10).wrapping_add(v >> 8);
     const MASK: u64 = 0x0000_00FF_0000_00FF;
     const MUL1: u64 = 100 + (1_000_000 << 32);
     const MUL2: u64 = 1 + (10_000 << 32);
     let v1 = (v & MASK).wrapping_mul(MUL1);
     let v2 = ((v >> 16) & MASK).wrapping_mul(MUL2);
-    (n, u64::from((v1.wrapping_add(v2) >> 32) as u32))
+    u64::from((v1.wrapping_add(v2) >> 32) as u32)
 }
 
 /// Parses a number cell. Plain decimals of up to 15 digits (`-12.375`, `0`, `1369`) take
