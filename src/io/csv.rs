@@ -401,9 +401,7 @@ fn plain_row(
     columns: &mut [(String, Vec<f64>)],
 ) -> Option<usize> {
     let mut j = start;
-    let Some((last, wanted)) = slot_of.split_last() else {
-        return None;
-    };
+    let (last, wanted) = slot_of.split_last()?;
     for slot in wanted {
         match slot {
             Some(slot) => {
