@@ -437,6 +437,21 @@ fn backward_drivetrain<D: Drivetrain + ?Sized>(
     road: Road,
     opts: &SimOptions,
 ) -> (Summary, Trace) {
+    // one loop with the trace rows and one without (the choice made once, not per interval)
+    if opts.record_trace {
+        backward_drivetrain_recording::<D, true>(d, trace, road, opts)
+    } else {
+        backward_drivetrain_recording::<D, false>(d, trace, road, opts)
+    }
+}
+
+/// [`backward_drivetrain`], recording the trace rows when `RECORD` (= `opts.record_trace`).
+fn backward_drivetrain_recording<D: Drivetrain + ?Sized, const RECORD: bool>(
+    d: &D,
+    trace: &SpeedTrace,
+    road: Road,
+    opts: &SimOptions,
+) -> (Summary, Trace) {
     let m = d.mass_kg();
     let m_eff = d.inertial_mass_kg();
     let mut l = Ledger::default();
@@ -484,7 +499,7 @@ fn backward_drivetrain<D: Drivetrain + ?Sized>(
         if pack.soc < 0.0 {
             empty.note(trace.time_s[k + 1], pack.soc);
         }
-        if opts.record_trace {
+        if RECORD {
             let wheel_w = o.motor_force_n * iv.speed_mps;
             let dc_w = o.battery_power_w - o.rates.get(Flow::Aux);
             out.rows.push(TraceRow {
