@@ -6,6 +6,7 @@
 //! not at all. [`finite`] keeps NaN and infinity out of every output.
 
 pub mod csv;
+mod decimal;
 pub mod files;
 pub mod finite;
 pub mod fuzz;
