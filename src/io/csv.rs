@@ -8,6 +8,9 @@ use std::path::{Path, PathBuf};
 
 use crate::error::{Error, Result};
 
+pub use super::decimal::parse_f64;
+use super::decimal::{plain_decimal_prefix, word_at, HIGHS, ONES};
+
 /// Most data rows one CSV file may hold (docs/guide.md, "Limits"): a 10 Hz log of 55 hours.
 pub const MAX_ROWS: usize = 2_000_000;
 
@@ -23,6 +26,7 @@ pub struct NumericCsv {
 }
 
 /// A cursor over the lines of a text, for one pass over its bytes.
+#[derive(Clone, Copy)]
 struct Rows<'a> {
     text: &'a str,
     /// Byte offset of the next line.
@@ -51,14 +55,26 @@ impl<'a> Rows<'a> {
     /// are skipped — and returns its (1-based number, byte offset). The caller reads the line
     /// and then calls [`Rows::done`] with its end. Lines are cut at ASCII bytes, so every
     /// slice of the text is valid UTF-8.
-    #[inline]
+    #[inline(always)]
     fn next_start(&mut self) -> Option<(usize, usize)> {
-        let bytes = self.text.as_bytes();
         // the common case first: a line that starts with a digit holds data
-        if bytes.get(self.start).is_some_and(u8::is_ascii_digit) {
+        if self
+            .text
+            .as_bytes()
+            .get(self.start)
+            .is_some_and(u8::is_ascii_digit)
+        {
             self.line_no += 1;
             return Some((self.line_no, self.start));
         }
+        self.next_start_skipping()
+    }
+
+    /// [`Rows::next_start`] from a line that does not start with a digit: blank lines and
+    /// comments are skipped.
+    #[inline(never)]
+    fn next_start_skipping(&mut self) -> Option<(usize, usize)> {
+        let bytes = self.text.as_bytes();
         while self.start < bytes.len() {
             let start = self.start;
             self.line_no += 1;
@@ -127,22 +143,6 @@ fn number_cell(cell: &[u8]) -> std::result::Result<f64, String> {
     }
 }
 
-/// Powers of ten that are exact in f64.
-const POW10: [f64; 23] = [
-    1e0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8, 1e9, 1e10, 1e11, 1e12, 1e13, 1e14, 1e15, 1e16,
-    1e17, 1e18, 1e19, 1e20, 1e21, 1e22,
-];
-
-/// Eight bytes of `bytes` from `j`, the first in the lowest byte (SWAR: eight bytes per step).
-#[inline]
-fn word_at(bytes: &[u8], j: usize) -> Option<u64> {
-    let w: &[u8; 8] = bytes.get(j..j + 8)?.try_into().ok()?;
-    Some(u64::from_le_bytes(*w))
-}
-
-const ONES: u64 = 0x0101_0101_0101_0101;
-const HIGHS: u64 = 0x8080_8080_8080_8080;
-
 /// The high bit of each byte of `w` that equals `b` (exact up to the first such byte, which
 /// is all the callers read).
 #[inline]
@@ -168,99 +168,111 @@ fn cell_end(bytes: &[u8], mut j: usize, delim: u8) -> usize {
     j
 }
 
-/// The plain decimal at the start of `bytes` — an optional sign, digits and at most one `.` —
-/// as (its value when it has 1 to 15 digits, its length in bytes). With at most 15 digits
-/// the mantissa is an exact integer and the power of ten is exact, so their quotient is the
-/// correctly rounded value (Clinger's fast path); longer digit strings give `None`.
+/// The first index `i` where `bad(a[i], b[i])` holds (`a` and `b` of one length). Eight
+/// pairs at a time, with no early exit inside the eight (a loop the compiler vectorises),
+/// then one by one in the eight that holds it.
 #[inline]
-fn plain_decimal_prefix(bytes: &[u8]) -> (Option<f64>, usize) {
-    let (neg, sign_len) = match bytes.first() {
-        Some(b'-') => (true, 1),
-        Some(b'+') => (false, 1),
-        _ => (false, 0),
-    };
-    let mut mantissa: u64 = 0;
-    let mut point = None;
-    let mut j = sign_len;
-    while let Some(&b) = bytes.get(j) {
-        let digit = b.wrapping_sub(b'0');
-        if digit < 10 {
-            // wraps only past 19 digits, which are refused below
-            mantissa = mantissa.wrapping_mul(10).wrapping_add(u64::from(digit));
-        } else if b == b'.' && point.is_none() {
-            point = Some(j);
-        } else {
+fn first_where(a: &[f64], b: &[f64], bad: impl Fn(f64, f64) -> bool) -> Option<usize> {
+    const CHUNK: usize = 8;
+    let n = a.len().min(b.len());
+    let (a, b) = (&a[..n], &b[..n]);
+    let mut start = 0;
+    for (ca, cb) in a.chunks_exact(CHUNK).zip(b.chunks_exact(CHUNK)) {
+        if ca
+            .iter()
+            .zip(cb)
+            .fold(false, |any, (&x, &y)| any | bad(x, y))
+        {
             break;
         }
-        j += 1;
+        start += CHUNK;
     }
-    let n_digits = j - sign_len - usize::from(point.is_some());
-    if !(1..=15).contains(&n_digits) {
-        return (None, j);
-    }
-    let frac_digits = point.map_or(0, |p| j - 1 - p);
-    let v = mantissa as f64 / POW10[frac_digits];
-    (Some(if neg { -v } else { v }), j)
+    (start..n).find(|&i| bad(a[i], b[i]))
 }
 
-/// Parses a number cell. Plain decimals of up to 15 digits (`-12.375`, `0`, `1369`) take
-/// Clinger's fast path ([`plain_decimal_prefix`]) and everything else (exponents, `inf`,
-/// long digit strings) goes to the standard library's parser, so the result is always the
-/// correctly rounded value.
-#[inline]
-pub fn parse_f64(cell: &[u8]) -> Option<f64> {
-    match plain_decimal_prefix(cell) {
-        (Some(v), used) if used == cell.len() => Some(v),
-        _ => std::str::from_utf8(cell).ok()?.parse().ok(),
+/// Reads rows with [`plain_row`] for as long as they are plain (and fewer than [`MAX_ROWS`]),
+/// pushing each row's values and line; stops before the first row that is not, which
+/// `rows` then returns next, for the general reader. In a function of its own, the loop
+/// keeps its state in registers.
+#[inline(never)]
+fn read_plain_rows(
+    rows: &mut Rows,
+    delim: u8,
+    slot_of: &[Option<usize>],
+    columns: &mut [(String, Vec<f64>)],
+    lines: &mut Vec<usize>,
+) {
+    let bytes = rows.text.as_bytes();
+    loop {
+        let before = *rows;
+        let Some((line_no, start)) = rows.next_start() else {
+            return;
+        };
+        if lines.len() == MAX_ROWS {
+            *rows = before;
+            return;
+        }
+        match plain_row(bytes, start, delim, slot_of, columns) {
+            Some(end) => {
+                rows.done(end);
+                lines.push(line_no);
+            }
+            None => {
+                for (_, column) in columns.iter_mut() {
+                    column.truncate(lines.len());
+                }
+                *rows = before;
+                return;
+            }
+        }
     }
 }
-
-/// Most columns the one-pass row reader ([`plain_row`]) holds at once.
-const PLAIN_ROW_COLUMNS: usize = 8;
 
 /// Reads the row at `start` when it is plain: every wanted cell a plain decimal of 1 to 15
 /// digits (no blanks, quotes or exponents) ending at the delimiter or the line's end (`\n`,
-/// `\r\n` or the text's end). Returns the values by column slot and the offset of the row's
-/// end (for [`Rows::done`]); `None` sends the row to the general reader, which gives the
-/// same values for a plain row (a trimmed, unquoted cell through [`parse_f64`]) and the
-/// error for a bad one. The delimiter must not be a byte of a number.
+/// `\r\n` or the text's end). Pushes the values onto their columns (by slot) and returns the
+/// offset of the row's end (for [`Rows::done`]); `None` sends the row to the general reader
+/// (the caller first drops what this row pushed), which gives the same values for a plain
+/// row (a trimmed, unquoted cell through [`parse_f64`]) and the error for a bad one. The
+/// delimiter must not be a byte of a number.
 #[inline]
 fn plain_row(
     bytes: &[u8],
     start: usize,
     delim: u8,
     slot_of: &[Option<usize>],
-) -> Option<([f64; PLAIN_ROW_COLUMNS], usize)> {
-    let mut values = [0.0; PLAIN_ROW_COLUMNS];
+    columns: &mut [(String, Vec<f64>)],
+) -> Option<usize> {
     let mut j = start;
-    for (col, slot) in slot_of.iter().enumerate() {
+    let (last, wanted) = slot_of.split_last()?;
+    for slot in wanted {
         match slot {
             Some(slot) => {
                 let (v, used) = plain_decimal_prefix(&bytes[j..]);
-                values[*slot] = v?;
+                columns[*slot].1.push(v?);
                 j += used;
             }
             // a cell that is not read is only split
             None => j = cell_end(bytes, j, delim),
         }
-        let last = col + 1 == slot_of.len();
-        match bytes.get(j) {
-            Some(&c) if c == delim && !last => j += 1,
-            // the rest of the line past the last wanted cell is not read
-            Some(&c) if c == delim => {
-                return Some((
-                    values,
-                    memchr::memchr(b'\n', &bytes[j..]).map_or(bytes.len(), |e| j + e),
-                ));
-            }
-            Some(b'\r') if last && matches!(bytes.get(j + 1), None | Some(b'\n')) => {
-                return Some((values, j + 1));
-            }
-            None | Some(b'\n') if last => return Some((values, j)),
-            _ => return None,
+        if bytes.get(j) != Some(&delim) {
+            return None;
         }
+        j += 1;
     }
-    None
+    // the last cell read: wanted (it is the last wanted one)
+    let (v, used) = plain_decimal_prefix(&bytes[j..]);
+    columns[(*last)?].1.push(v?);
+    j += used;
+    match bytes.get(j) {
+        // the rest of the line past the last wanted cell is not read
+        Some(&c) if c == delim => {
+            Some(memchr::memchr(b'\n', &bytes[j..]).map_or(bytes.len(), |e| j + e))
+        }
+        Some(b'\r') if matches!(bytes.get(j + 1), None | Some(b'\n')) => Some(j + 1),
+        None | Some(b'\n') => Some(j),
+        _ => None,
+    }
 }
 
 impl NumericCsv {
@@ -351,9 +363,20 @@ impl NumericCsv {
         let n_cells = last_wanted.map_or(0, |l| l + 1);
         let plain_rows = plain_rows
             && n_cells > 0
-            && columns.len() <= PLAIN_ROW_COLUMNS
             && !(delim.is_ascii_digit() || matches!(delim, b'.' | b'+' | b'-' | b'\r' | b'\n'));
-        while let Some((line_no, start)) = rows.next_start() {
+        loop {
+            if plain_rows {
+                read_plain_rows(
+                    &mut rows,
+                    delim,
+                    &slot_of[..n_cells],
+                    &mut columns,
+                    &mut lines,
+                );
+            }
+            let Some((line_no, start)) = rows.next_start() else {
+                break;
+            };
             if lines.len() == MAX_ROWS {
                 return Err(Error::TooLarge {
                     context: format!("{}:{line_no}", path.display()),
@@ -362,16 +385,6 @@ impl NumericCsv {
                     limit: MAX_ROWS,
                     hint: "split the file".into(),
                 });
-            }
-            if plain_rows {
-                if let Some((values, end)) = plain_row(bytes, start, delim, &slot_of[..n_cells]) {
-                    for ((_, column), v) in columns.iter_mut().zip(values) {
-                        column.push(v);
-                    }
-                    rows.done(end);
-                    lines.push(line_no);
-                    continue;
-                }
             }
             let bad = |idx: usize, message: String| Error::BadValue {
                 path: path.into(),
@@ -452,11 +465,19 @@ impl NumericCsv {
             .map(|(_, v)| v.as_slice())
     }
 
+    /// A column that was read, moved out (no copy); None when absent or already taken.
+    pub fn take_column(&mut self, name: &str) -> Option<Vec<f64>> {
+        let (_, values) = self.columns.iter_mut().find(|(n, _)| n == name)?;
+        let values = std::mem::take(values);
+        self.columns.retain(|(n, _)| n != name);
+        Some(values)
+    }
+
     /// Checks that every value of a column lies in `[lo, hi]`, naming the first offending
     /// line; `what` says what the column holds ("an elevation [m]").
     pub fn check_range(&self, name: &str, lo: f64, hi: f64, what: &str) -> Result<()> {
         if let Some(col) = self.column(name) {
-            if let Some(i) = col.iter().position(|&v| !(lo..=hi).contains(&v)) {
+            if let Some(i) = first_where(col, col, |v, _| !(lo..=hi).contains(&v)) {
                 return Err(Error::BadValue {
                     path: self.path.clone(),
                     line: self.lines[i],
@@ -475,23 +496,26 @@ impl NumericCsv {
 
     /// Checks that a column is strictly increasing, naming the first offending line.
     pub fn check_increasing(&self, name: &str) -> Result<()> {
-        if let Some(col) = self.column(name) {
-            for i in 1..col.len() {
-                if col[i] <= col[i - 1] {
-                    return Err(Error::BadValue {
-                        path: self.path.clone(),
-                        line: self.lines[i],
-                        column: name.into(),
-                        message: format!(
-                            "{} does not increase (previous row {}): expected strictly increasing values",
-                            col[i],
-                            col[i - 1]
-                        ),
-                    });
-                }
-            }
+        let Some(col) = self.column(name) else {
+            return Ok(());
+        };
+        let (prev, next) = (
+            &col[..col.len().saturating_sub(1)],
+            col.get(1..).unwrap_or(&[]),
+        );
+        match first_where(next, prev, |v, before| v <= before) {
+            None => Ok(()),
+            Some(k) => Err(Error::BadValue {
+                path: self.path.clone(),
+                line: self.lines[k + 1],
+                column: name.into(),
+                message: format!(
+                    "{} does not increase (previous row {}): expected strictly increasing values",
+                    col[k + 1],
+                    col[k]
+                ),
+            }),
         }
-        Ok(())
     }
 
     /// Number of data rows.
@@ -542,85 +566,41 @@ mod tests {
     }
 
     #[test]
-    fn the_fast_number_path_agrees_with_the_standard_parser() {
-        let cases = [
-            "0",
-            "-0",
-            "1369",
-            "12.375",
-            "-0.1",
-            "0.30000000000000004",
-            "123456789012345",
-            "1234567890123456",
-            "9007199254740993",
-            ".5",
-            "5.",
-            "1e3",
-            "-2.5E-3",
-            "inf",
-            "NaN",
-            "+7",
-            "0000001.25",
-            "3.14159265358979",
-            "1.7976931348623157e308",
-            "123456789012345.",
-            ".123456789012345",
-            "1234567.89012345",
-            "12345678.901234567",
-            "-.5",
-            "+.",
-            "00",
-            "9.99999999999999",
-        ];
-        for c in cases {
-            let std: Option<f64> = c.parse().ok();
-            let fast = parse_f64(c.as_bytes());
-            assert_eq!(
-                fast.map(f64::to_bits),
-                std.map(f64::to_bits),
-                "{c}: {fast:?} vs {std:?}"
-            );
-        }
-        // random plain decimals of 1-20 characters, around the fast path's 15-digit edge
-        let mut state: u64 = 0x9E37_79B9_7F4A_7C15;
-        let mut next = |m: u64| {
-            state = state
-                .wrapping_mul(6_364_136_223_846_793_005)
-                .wrapping_add(1_442_695_040_888_963_407);
-            (state >> 33) % m
-        };
-        for _ in 0..20_000 {
-            let len = 1 + next(20) as usize;
-            let mut c: String = (0..len)
-                .map(|_| char::from(b'0' + next(10) as u8))
-                .collect();
-            if next(3) > 0 {
-                c.insert(next(len as u64 + 1) as usize, '.');
+    fn checks_find_the_first_bad_row_eight_at_a_time() {
+        // columns of 0 to 40 rows with one or two bad values anywhere (chunk edges included):
+        // the line named is the first bad one's, as a row-by-row scan finds it
+        for n in 0..40usize {
+            for bad in 0..n {
+                for second in [None, Some(n - 1), Some(bad / 2)] {
+                    let mut a: Vec<f64> = (0..n).map(|i| i as f64).collect();
+                    let mut b = vec![1.0; n];
+                    a[bad] = -1.0;
+                    b[bad] = 7.0;
+                    if let Some(j) = second {
+                        a[j] = -1.0;
+                        b[j] = 7.0;
+                    }
+                    let rows: String = a
+                        .iter()
+                        .zip(&b)
+                        .map(|(x, y)| format!("{x},{y}\n"))
+                        .collect();
+                    let c = parse(&format!("a,b\n{rows}")).unwrap();
+                    let line = |e: Error| match e {
+                        Error::BadValue { line, .. } => line,
+                        e => panic!("{e}"),
+                    };
+                    let first_range = (0..n).find(|&i| b[i] > 5.0).unwrap();
+                    let e = c.check_range("b", 0.0, 5.0, "b").unwrap_err();
+                    assert_eq!(line(e), first_range + 2, "{n} {bad} {second:?}");
+                    let first_drop = (1..n).find(|&i| a[i] <= a[i - 1]);
+                    match (c.check_increasing("a"), first_drop) {
+                        (Ok(()), None) => {}
+                        (Err(e), Some(i)) => assert_eq!(line(e), i + 2, "{n} {bad} {second:?}"),
+                        (r, f) => panic!("{n} {bad} {second:?}: {r:?} vs {f:?}"),
+                    }
+                }
             }
-            if next(4) == 0 {
-                c.insert(0, '-');
-            }
-            let std: Option<f64> = c.parse().ok();
-            let fast = parse_f64(c.as_bytes());
-            assert_eq!(fast.map(f64::to_bits), std.map(f64::to_bits), "{c}");
-            // inside a longer text (eight bytes at a time), the prefix ends where the cell does
-            let end = [",", "\n", ".5", "x", "\r\n"][next(5) as usize];
-            let in_text = format!("{c}{end}0123456789,0123456789");
-            let (v, used) = plain_decimal_prefix(in_text.as_bytes());
-            let plain = std.filter(|_| {
-                c.trim_start_matches('-')
-                    .chars()
-                    .filter(char::is_ascii_digit)
-                    .count()
-                    <= 15
-            });
-            if end != ".5" || c.contains('.') {
-                assert_eq!(used, c.len(), "{in_text:?}");
-                assert_eq!(v.map(f64::to_bits), plain.map(f64::to_bits), "{in_text:?}");
-            }
-        }
-        for bad in ["", "-", ".", "1.2.3", "1,5", "abc", "--1"] {
-            assert_eq!(parse_f64(bad.as_bytes()), bad.parse().ok(), "{bad}");
         }
     }
 
