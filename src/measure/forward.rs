@@ -54,28 +54,43 @@ pub fn forward_compare(car: &SemCar, tel: &Telemetry) -> Result<Vec<ForwardCompa
     forward_compare_with(car, tel, None, &Scoring::default())
 }
 
-/// Simulates every piece of a log with its throttle and compares, piece by piece and, with
-/// a lap split of the same log, lap by lap.
-pub fn forward_compare_with(
-    car: &SemCar,
-    tel: &Telemetry,
-    laps: Option<&LapSplit>,
-    scoring: &Scoring,
-) -> Result<Vec<ForwardComparison>> {
-    if tel.battery_current_a.is_none() {
-        // a score needs a measured energy: without a current there is none
-        return Err(Error::Simulation(format!(
-            "{}: no measured energy: the log has no battery_current_a, so the model's energy \
-             cannot be scored (map the current column with --mapping)",
-            tel.context()
-        )));
-    }
-    let throttle = tel.throttle.as_ref().ok_or_else(|| {
-        Error::Simulation(format!(
-            "`{}` has no throttle channel: forward comparison needs the logged throttle (use a simple EV and backward mode otherwise)",
-            tel.name
-        ))
-    })?;
+/// One piece of a log, made ready to be driven by any SEM car: its rows, the route rebuilt
+/// from the log (distance from the integrated speed, curvature from the positions, elevation
+/// when logged), the throttle as a time table and the run's options. Built once by
+/// [`prepare_pieces`]; [`ForwardPiece::simulate`] then drives a car along it (the forward
+/// fit drives many cars along the same pieces).
+#[derive(Debug, Clone)]
+pub struct ForwardPiece {
+    /// The piece's name: the log's, with `#2`, `#3`, … after the first.
+    pub name: String,
+    /// The log's rows of this piece.
+    pub rows: std::ops::Range<usize>,
+    /// Time from the piece's start [s], one per row.
+    pub time_s: Vec<f64>,
+    /// Distance integrated from the logged speed [m], one per row.
+    pub distance_log_m: Vec<f64>,
+    track: Track,
+    strategy: Strategy,
+    opts: SimOptions,
+}
+
+/// The model along one piece, read at the log's rows.
+#[derive(Debug, Clone)]
+pub struct PieceRun {
+    pub speed_mps: Vec<f64>,
+    pub battery_current_a: Vec<f64>,
+    pub battery_voltage_v: Vec<f64>,
+    pub distance_m: Vec<f64>,
+    /// Battery terminal energy since the piece's start [J].
+    pub energy_j: Vec<f64>,
+    /// The run's summary (distance and energy at its end).
+    pub summary: crate::sim::Summary,
+}
+
+/// The pieces of a log that forward mode simulates: split at time gaps (longer than 5 × the
+/// median step) and at rows whose speed is not measured; each piece of at least 20 s in
+/// which the vehicle moves at least 10 m.
+fn piece_ranges(tel: &Telemetry) -> Vec<std::ops::Range<usize>> {
     let n = tel.time_s.len();
     let dt_med = tel.median_dt_s().max(1e-3);
     let mut pieces = Vec::new();
@@ -103,145 +118,256 @@ pub fn forward_compare_with(
             start = k;
         }
     }
-    let vehicle = Vehicle::SemCar(Box::new(car.clone()));
-    let mut out = Vec::new();
-    for (p, range) in pieces.into_iter().enumerate() {
-        let t0 = tel.time_s[range.start];
-        let t: Vec<f64> = tel.time_s[range.clone()].iter().map(|x| x - t0).collect();
-        let v = &tel.speed_mps[range.clone()];
-        let h: Vec<f64> = throttle[range.clone()]
-            .iter()
-            .map(|x| x.clamp(0.0, 1.0))
-            .collect();
-        // route by distance
-        let mut d = vec![0.0; t.len()];
-        for k in 1..t.len() {
-            d[k] = d[k - 1] + 0.5 * (v[k] + v[k - 1]) * (t[k] - t[k - 1]);
-        }
-        let total = d.last().copied().unwrap_or(0.0);
-        let mut csv = String::from("distance_m,elevation_m");
-        let latlon = tel.lat_deg.as_ref().zip(tel.lon_deg.as_ref());
-        if latlon.is_some() {
-            csv.push_str(",lat_deg,lon_deg");
-        }
-        csv.push('\n');
-        let mut last = -1.0;
-        for k in 0..t.len() {
-            if d[k] <= last + 0.5 {
-                continue;
-            }
-            last = d[k];
-            let z = tel.elevation_m.as_ref().map_or(0.0, |e| e[range.start + k]);
-            csv.push_str(&format!("{:.3},{z:.3}", d[k]));
-            if let Some((lat, lon)) = latlon {
-                csv.push_str(&format!(
-                    ",{:.8},{:.8}",
-                    lat[range.start + k],
-                    lon[range.start + k]
-                ));
-            }
-            csv.push('\n');
-        }
-        let lap = (1.5 * total + 100.0).max(10.0);
-        let meta = parse_meta(
-            Path::new(&tel.name),
-            &format!(
-                "name = \"{}\"\nprofile_csv = \"\"\nclosed_loop = false\nlap_length_m = {lap}\nstanding_start = {}\nfinal_stop = false\ncurvature_smoothing_m = 20.0\n",
-                tel.name,
-                v[0] < 0.3
-            ),
-        )?;
-        let track = if last > 1.0 {
-            Track::from_parts(meta, Path::new(&tel.name), &csv)?
-        } else {
-            Track::flat(&tel.name, lap)
-        };
-        let strategy = Strategy {
-            name: format!("{} throttle", tel.name),
-            description: String::new(),
-            index: Index::Time,
-            body: StrategyBody::Table(t.clone(), h),
-        };
-        crate::table::check_axis(&tel.name, "time_s", &t)?;
-        let duration = t.last().copied().unwrap_or(0.0);
-        let opts = SimOptions {
-            record_trace: true,
-            initial_speed_mps: v[0],
-            max_time_s: Some(duration),
-            ..SimOptions::default()
-        };
-        let (sum, trace) = simulate(&vehicle, &track, &strategy, &opts)?;
-        let tt: Vec<f64> = trace.rows.iter().map(|r| r.time_s).collect();
-        let at = |f: &dyn Fn(&crate::sim::TraceRow) -> f64| -> Vec<f64> {
-            let y: Vec<f64> = trace.rows.iter().map(f).collect();
-            t.iter().map(|&x| interp(&tt, &y, x)).collect()
-        };
-        // the model at the log's rows
-        let mv = at(&|r| r.speed_mps);
-        let mi = at(&|r| r.battery_current_a);
-        let mu = at(&|r| r.battery_voltage_v);
-        let md = at(&|r| r.distance_m);
-        let me = at(&|r| r.energy.get(crate::sim::Flow::BatteryTerminal));
-        let current = tel.battery_current_a.as_ref().map(|c| &c[range.clone()]);
-        let voltage = tel.battery_voltage_v.as_ref().map(|c| &c[range.clone()]);
-        let (mut se_v, mut se_i) = (0.0, 0.0);
-        let mut e_meas = vec![0.0; t.len()];
-        for k in 0..t.len() {
-            se_v += (mv[k] - v[k]).powi(2);
-            if let Some(c) = current {
-                se_i += (mi[k] - c[k]).powi(2);
-                if k > 0 {
-                    let dtk = t[k] - t[k - 1];
-                    let vk = |j: usize| voltage.map_or(mu[j], |u| u[j]);
-                    e_meas[k] = e_meas[k - 1] + 0.5 * (vk(k) * c[k] + vk(k - 1) * c[k - 1]) * dtk;
-                }
-            }
-        }
-        let m = t.len() as f64;
-        let name = if p == 0 {
-            tel.name.clone()
-        } else {
-            format!("{}#{}", tel.name, p + 1)
-        };
-        let measured = e_meas.last().copied().unwrap_or(0.0);
-        let lap_rows = match laps {
-            Some(split) => compare_laps(
-                split,
-                &PieceSeries {
-                    piece: &name,
-                    time_s: &tel.time_s[range.clone()],
-                    distance_log_m: &d,
-                    distance_model_m: Some(&md),
-                    energy_measured_j: &e_meas,
-                    energy_model_j: &me,
-                    speed_log_mps: v,
-                    speed_model_mps: Some(&mv),
-                },
-                scoring,
-            ),
-            None => Vec::new(),
-        };
-        out.push(ForwardComparison {
-            file: name,
-            duration_s: duration,
-            distance_measured_m: total,
-            distance_model_m: sum.distance_m,
-            speed_rmse_mps: (se_v / m).sqrt(),
-            current_rmse_a: current.map(|_| (se_i / m).sqrt()),
-            energy_measured_j: measured,
-            energy_model_j: sum.energy_j,
-            score: scoring.score(measured, sum.energy_j, Some(sum.distance_m - total), total),
-            voltage_from_model: voltage.is_none(),
-            laps: lap_rows,
-        });
-    }
-    if out.is_empty() {
+    pieces
+}
+
+/// The log's pieces ([`ForwardPiece`]), each with its route and throttle; an error when the
+/// log has no throttle or no piece long enough.
+pub fn prepare_pieces(tel: &Telemetry) -> Result<Vec<ForwardPiece>> {
+    let throttle = tel.throttle.as_ref().ok_or_else(|| {
+        Error::Simulation(format!(
+            "`{}` has no throttle channel: forward comparison needs the logged throttle (use a simple EV and backward mode otherwise)",
+            tel.name
+        ))
+    })?;
+    let pieces: Vec<ForwardPiece> = piece_ranges(tel)
+        .into_iter()
+        .enumerate()
+        .map(|(p, range)| prepare_piece(tel, throttle, p, range))
+        .collect::<Result<_>>()?;
+    if pieces.is_empty() {
         return Err(Error::Simulation(format!(
             "`{}` has no piece of at least 20 s and 10 m between time gaps",
             tel.name
         )));
     }
-    Ok(out)
+    Ok(pieces)
+}
+
+/// The route of one piece as a track profile (CSV text): distance, elevation and, when
+/// logged, positions, one point per 0.5 m or more of travel; and the last distance written.
+fn route_csv(tel: &Telemetry, range: &std::ops::Range<usize>, d: &[f64]) -> (String, f64) {
+    let mut csv = String::from("distance_m,elevation_m");
+    let latlon = tel.lat_deg.as_ref().zip(tel.lon_deg.as_ref());
+    if latlon.is_some() {
+        csv.push_str(",lat_deg,lon_deg");
+    }
+    csv.push('\n');
+    let mut last = -1.0;
+    for (k, &dk) in d.iter().enumerate() {
+        if dk <= last + 0.5 {
+            continue;
+        }
+        last = dk;
+        let z = tel.elevation_m.as_ref().map_or(0.0, |e| e[range.start + k]);
+        csv.push_str(&format!("{dk:.3},{z:.3}"));
+        if let Some((lat, lon)) = latlon {
+            csv.push_str(&format!(
+                ",{:.8},{:.8}",
+                lat[range.start + k],
+                lon[range.start + k]
+            ));
+        }
+        csv.push('\n');
+    }
+    (csv, last)
+}
+
+fn prepare_piece(
+    tel: &Telemetry,
+    throttle: &[f64],
+    p: usize,
+    range: std::ops::Range<usize>,
+) -> Result<ForwardPiece> {
+    let t0 = tel.time_s[range.start];
+    let t: Vec<f64> = tel.time_s[range.clone()].iter().map(|x| x - t0).collect();
+    let v = &tel.speed_mps[range.clone()];
+    let h: Vec<f64> = throttle[range.clone()]
+        .iter()
+        .map(|x| x.clamp(0.0, 1.0))
+        .collect();
+    // route by distance
+    let mut d = vec![0.0; t.len()];
+    for k in 1..t.len() {
+        d[k] = d[k - 1] + 0.5 * (v[k] + v[k - 1]) * (t[k] - t[k - 1]);
+    }
+    let total = d.last().copied().unwrap_or(0.0);
+    let (csv, last) = route_csv(tel, &range, &d);
+    let lap = (1.5 * total + 100.0).max(10.0);
+    let meta = parse_meta(
+        Path::new(&tel.name),
+        &format!(
+            "name = \"{}\"\nprofile_csv = \"\"\nclosed_loop = false\nlap_length_m = {lap}\nstanding_start = {}\nfinal_stop = false\ncurvature_smoothing_m = 20.0\n",
+            tel.name,
+            v[0] < 0.3
+        ),
+    )?;
+    let track = if last > 1.0 {
+        Track::from_parts(meta, Path::new(&tel.name), &csv)?
+    } else {
+        Track::flat(&tel.name, lap)
+    };
+    crate::table::check_axis(&tel.name, "time_s", &t)?;
+    let duration = t.last().copied().unwrap_or(0.0);
+    let strategy = Strategy {
+        name: format!("{} throttle", tel.name),
+        description: String::new(),
+        index: Index::Time,
+        body: StrategyBody::Table(t.clone(), h),
+    };
+    let opts = SimOptions {
+        record_trace: true,
+        initial_speed_mps: v[0],
+        max_time_s: Some(duration),
+        ..SimOptions::default()
+    };
+    let name = if p == 0 {
+        tel.name.clone()
+    } else {
+        format!("{}#{}", tel.name, p + 1)
+    };
+    Ok(ForwardPiece {
+        name,
+        rows: range,
+        time_s: t,
+        distance_log_m: d,
+        track,
+        strategy,
+        opts,
+    })
+}
+
+impl ForwardPiece {
+    /// Duration of the piece [s].
+    pub fn duration_s(&self) -> f64 {
+        self.time_s.last().copied().unwrap_or(0.0)
+    }
+
+    /// Length of the logged route [m].
+    pub fn distance_measured_m(&self) -> f64 {
+        self.distance_log_m.last().copied().unwrap_or(0.0)
+    }
+
+    /// Drives `car` along the piece from the logged first speed with the logged throttle
+    /// (the forward simulation, [`crate::sim::simulate`]) and reads the model at the log's rows.
+    pub fn simulate(&self, car: &SemCar) -> Result<PieceRun> {
+        let vehicle = Vehicle::SemCar(Box::new(car.clone()));
+        let (summary, trace) = simulate(&vehicle, &self.track, &self.strategy, &self.opts)?;
+        let tt: Vec<f64> = trace.rows.iter().map(|r| r.time_s).collect();
+        let at = |f: &dyn Fn(&crate::sim::TraceRow) -> f64| -> Vec<f64> {
+            let y: Vec<f64> = trace.rows.iter().map(f).collect();
+            self.time_s.iter().map(|&x| interp(&tt, &y, x)).collect()
+        };
+        Ok(PieceRun {
+            speed_mps: at(&|r| r.speed_mps),
+            battery_current_a: at(&|r| r.battery_current_a),
+            battery_voltage_v: at(&|r| r.battery_voltage_v),
+            distance_m: at(&|r| r.distance_m),
+            energy_j: at(&|r| r.energy.get(crate::sim::Flow::BatteryTerminal)),
+            summary,
+        })
+    }
+}
+
+/// Simulates every piece of a log with its throttle and compares, piece by piece and, with
+/// a lap split of the same log, lap by lap.
+pub fn forward_compare_with(
+    car: &SemCar,
+    tel: &Telemetry,
+    laps: Option<&LapSplit>,
+    scoring: &Scoring,
+) -> Result<Vec<ForwardComparison>> {
+    if tel.battery_current_a.is_none() {
+        // a score needs a measured energy: without a current there is none
+        return Err(Error::Simulation(format!(
+            "{}: no measured energy: the log has no battery_current_a, so the model's energy \
+             cannot be scored (map the current column with --mapping)",
+            tel.context()
+        )));
+    }
+    prepare_pieces(tel)?
+        .iter()
+        .map(|piece| compare_piece(car, tel, piece, laps, scoring))
+        .collect()
+}
+
+/// The measured energy along a piece [J], cumulative per row: ∫ V·I dt with the logged
+/// voltage, or with the model's `model_voltage_v` when none is logged.
+fn measured_energy_j(
+    tel: &Telemetry,
+    piece: &ForwardPiece,
+    current_a: &[f64],
+    model_voltage_v: &[f64],
+) -> Vec<f64> {
+    let t = &piece.time_s;
+    let voltage = tel
+        .battery_voltage_v
+        .as_ref()
+        .map(|c| &c[piece.rows.clone()]);
+    let vk = |j: usize| voltage.map_or(model_voltage_v[j], |u| u[j]);
+    let mut e_meas = vec![0.0; t.len()];
+    for k in 1..t.len() {
+        let dtk = t[k] - t[k - 1];
+        e_meas[k] =
+            e_meas[k - 1] + 0.5 * (vk(k) * current_a[k] + vk(k - 1) * current_a[k - 1]) * dtk;
+    }
+    e_meas
+}
+
+/// Root mean square of `model − log` over the rows.
+pub(crate) fn rmse(model: &[f64], log: &[f64]) -> f64 {
+    let se: f64 = model.iter().zip(log).map(|(m, l)| (m - l).powi(2)).sum();
+    (se / log.len().max(1) as f64).sqrt()
+}
+
+fn compare_piece(
+    car: &SemCar,
+    tel: &Telemetry,
+    piece: &ForwardPiece,
+    laps: Option<&LapSplit>,
+    scoring: &Scoring,
+) -> Result<ForwardComparison> {
+    let run = piece.simulate(car)?;
+    let range = piece.rows.clone();
+    let v = &tel.speed_mps[range.clone()];
+    let current = tel.battery_current_a.as_ref().map(|c| &c[range.clone()]);
+    let e_meas = match current {
+        Some(c) => measured_energy_j(tel, piece, c, &run.battery_voltage_v),
+        None => vec![0.0; v.len()],
+    };
+    let total = piece.distance_measured_m();
+    let measured = e_meas.last().copied().unwrap_or(0.0);
+    let sum = &run.summary;
+    let lap_rows = match laps {
+        Some(split) => compare_laps(
+            split,
+            &PieceSeries {
+                piece: &piece.name,
+                time_s: &tel.time_s[range],
+                distance_log_m: &piece.distance_log_m,
+                distance_model_m: Some(&run.distance_m),
+                energy_measured_j: &e_meas,
+                energy_model_j: &run.energy_j,
+                speed_log_mps: v,
+                speed_model_mps: Some(&run.speed_mps),
+            },
+            scoring,
+        ),
+        None => Vec::new(),
+    };
+    Ok(ForwardComparison {
+        file: piece.name.clone(),
+        duration_s: piece.duration_s(),
+        distance_measured_m: total,
+        distance_model_m: sum.distance_m,
+        speed_rmse_mps: rmse(&run.speed_mps, v),
+        current_rmse_a: current.map(|c| rmse(&run.battery_current_a, c)),
+        energy_measured_j: measured,
+        energy_model_j: sum.energy_j,
+        score: scoring.score(measured, sum.energy_j, Some(sum.distance_m - total), total),
+        voltage_from_model: tel.battery_voltage_v.is_none(),
+        laps: lap_rows,
+    })
 }
 
 #[cfg(test)]
