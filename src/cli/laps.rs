@@ -197,6 +197,9 @@ pub fn run_forward_compare(
         for i in &report.issues {
             issues.push(format!("{}:{}: {}", path.display(), i.line, i.message));
         }
+        for b in ecotwin::measure::forward::braking_stretches(&tel) {
+            issues.push(b.note(&path.display().to_string()));
+        }
         let s = split(&tel, &a.laps)?;
         rows.extend(ecotwin::measure::forward::forward_compare_with(
             car,

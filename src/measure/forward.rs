@@ -87,19 +87,107 @@ pub struct PieceRun {
     pub summary: crate::sim::Summary,
 }
 
+/// Deceleration beyond which a car with its throttle off is braking [m/s²]: about 5 × the
+/// coast-down deceleration of an eco-marathon car at 8 m/s (C_rr 0.002–0.01 and C_d·A
+/// 0.1–0.3 m² on 150 kg give 0.03–0.12 m/s²).
+pub const BRAKING_DECEL_MPS2: f64 = 0.3;
+
+/// Shortest braking stretch that ends a piece [s].
+pub const BRAKING_MIN_S: f64 = 2.0;
+
+/// A stretch of the log in which the car slows faster than it can coast with its throttle
+/// off: the driver brakes, which the log does not record, so the throttle cannot drive the
+/// twin through it (docs/measurement.md, "Forward mode").
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Braking {
+    /// Rows [first, last] of the log.
+    pub first_row: usize,
+    pub last_row: usize,
+    /// Its start and end [s] (log time) and the speeds there [m/s].
+    pub start_s: f64,
+    pub end_s: f64,
+    pub speed_start_mps: f64,
+    pub speed_end_mps: f64,
+}
+
+impl Braking {
+    /// One sentence for the reports, naming the log `name`.
+    pub fn note(&self, name: &str) -> String {
+        format!(
+            "{name}: t = {:.1}–{:.1} s: the speed falls from {:.1} to {:.1} m/s ({:.2} m/s²) with the throttle off: braking, which the log does not record; forward mode leaves these rows out (a piece ends where the braking begins)",
+            self.start_s,
+            self.end_s,
+            self.speed_start_mps,
+            self.speed_end_mps,
+            (self.speed_start_mps - self.speed_end_mps) / (self.end_s - self.start_s).max(1e-9)
+        )
+    }
+}
+
+/// The braking stretches of a log: runs of at least [`BRAKING_MIN_S`] in which the throttle
+/// is off (≤ 2 %) and the speed, median-filtered over 5 rows against single-row GPS spikes,
+/// falls faster than [`BRAKING_DECEL_MPS2`] over ±0.5 s. None without a throttle channel.
+pub fn braking_stretches(tel: &Telemetry) -> Vec<Braking> {
+    let Some(h) = tel.throttle.as_ref() else {
+        return Vec::new();
+    };
+    let (t, n) = (&tel.time_s, tel.time_s.len());
+    let v: Vec<f64> = (0..n)
+        .map(|k| {
+            let mut w: Vec<f64> = tel.speed_mps[k.saturating_sub(2)..(k + 3).min(n)].to_vec();
+            w.sort_by(f64::total_cmp);
+            w[w.len() / 2]
+        })
+        .collect();
+    let braking = |k: usize| -> bool {
+        let a = (0..k).rev().find(|&j| t[k] - t[j] >= 0.5).unwrap_or(0);
+        let b = (k + 1..n).find(|&j| t[j] - t[k] >= 0.5).unwrap_or(n - 1);
+        h[k] <= 0.02 && b > a && (v[a] - v[b]) / (t[b] - t[a]) > BRAKING_DECEL_MPS2
+    };
+    let mut out = Vec::new();
+    let mut k = 0;
+    while k < n {
+        if !braking(k) {
+            k += 1;
+            continue;
+        }
+        let first = k;
+        while k + 1 < n && braking(k + 1) {
+            k += 1;
+        }
+        if t[k] - t[first] >= BRAKING_MIN_S {
+            out.push(Braking {
+                first_row: first,
+                last_row: k,
+                start_s: t[first],
+                end_s: t[k],
+                speed_start_mps: tel.speed_mps[first],
+                speed_end_mps: tel.speed_mps[k],
+            });
+        }
+        k += 1;
+    }
+    out
+}
+
 /// The pieces of a log that forward mode simulates: split at time gaps (longer than 5 × the
-/// median step) and at rows whose speed is not measured; each piece of at least 20 s in
-/// which the vehicle moves at least 10 m.
+/// median step), at rows whose speed is not measured and at braking ([`braking_stretches`]:
+/// its rows belong to no piece); each piece of at least 20 s in which the vehicle moves at
+/// least 10 m.
 fn piece_ranges(tel: &Telemetry) -> Vec<std::ops::Range<usize>> {
     let n = tel.time_s.len();
     let dt_med = tel.median_dt_s().max(1e-3);
+    let mut excluded: Vec<bool> = (0..n).map(|k| tel.speed_unmeasured(k)).collect();
+    for b in braking_stretches(tel) {
+        excluded[b.first_row..=b.last_row].fill(true);
+    }
     let mut pieces = Vec::new();
     let mut start = 0;
-    // a piece ends at a gap and at a row whose speed is not measured (a placeholder): such
-    // rows are never scored
+    // a piece ends at a gap, at a row whose speed is not measured (a placeholder) and at
+    // braking: such rows are never scored
     for k in 1..=n {
-        if k == n || tel.time_s[k] - tel.time_s[k - 1] > 5.0 * dt_med || tel.speed_unmeasured(k) {
-            while start < k && tel.speed_unmeasured(start) {
+        if k == n || tel.time_s[k] - tel.time_s[k - 1] > 5.0 * dt_med || excluded[k] {
+            while start < k && excluded[start] {
                 start += 1;
             }
             if start >= k {
