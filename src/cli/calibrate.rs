@@ -46,6 +46,21 @@ pub struct CalibrateArgs {
     /// mass is logged or in --trip-table keep it, test and held-out trips carry none.
     #[arg(long, value_name = "SD_KG")]
     pub trip_payload_sd_kg: Option<f64>,
+    /// `backward` (default): fit effects so that the logged speed, driven through the model,
+    /// gives the logged energy. `forward` (a SEM car with a logged throttle): fit the car's own
+    /// parameters (--params) so that the logged throttle, driven through the forward
+    /// simulation, gives the logged speed and battery current.
+    #[arg(long, value_parser = ["backward", "forward"], default_value = "backward")]
+    pub mode: String,
+    /// Forward mode: the car's parameters to fit, comma-separated, from mass_kg,
+    /// torque_constant_nm_per_a, gear_ratio, max_current_a, duty_max, crr, cda_m2,
+    /// drivetrain_loss_scale (default: mass_kg,torque_constant_nm_per_a,max_current_a,crr).
+    #[arg(long, value_delimiter = ',')]
+    pub params: Vec<String>,
+    /// Forward mode: the loss on the weighted residuals, `squared` (weighted least squares)
+    /// or `huber` (c = 1.345 σ: single-row glitches weigh less; see docs/measurement.md).
+    #[arg(long, value_parser = ["squared", "huber"], default_value = "squared")]
+    pub loss: String,
 }
 
 #[derive(Serialize)]
@@ -146,6 +161,18 @@ pub(super) fn split_trips(trips: &[Trip], held_out: &[usize]) -> Result<(Vec<Tri
 }
 
 pub fn run_calibrate(a: &CalibrateArgs, out: &mut dyn Write) -> Result<()> {
+    if a.mode == "forward" {
+        return super::calibrate_forward::run(a, out);
+    }
+    if a.loss != "squared" {
+        bail!(
+            "--loss {} is for --mode forward (backward mode fits by least squares)",
+            a.loss
+        );
+    }
+    if !a.params.is_empty() {
+        bail!("--params names the car's parameters of a forward fit: add --mode forward (backward mode fits --effects)");
+    }
     if a.cv.is_some() && !a.test.is_empty() {
         bail!("--cv loo holds out every trip in turn: it does not take --test");
     }

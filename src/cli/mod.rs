@@ -1,6 +1,7 @@
 //! Command-line interface: parses flags, calls the library, prints. No physics here.
 
 pub mod calibrate;
+pub mod calibrate_forward;
 pub mod compare;
 pub mod cuesheet;
 pub mod explain;

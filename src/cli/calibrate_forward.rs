@@ -1,0 +1,281 @@
+//! `ecotwin calibrate --mode forward`: fit the SEM car's own parameters so that the logged
+//! throttle, driven through the forward simulation, reproduces the logged speed and current
+//! (`ecotwin::measure::forward_fit`); print the fit and the forward comparison before and
+//! after, and write the fitted car.
+
+use std::io::Write;
+
+use anyhow::{bail, Result};
+use ecotwin::io::staged::Staged;
+use ecotwin::measure::forward::{forward_compare_with, ForwardComparison};
+use ecotwin::measure::forward_fit::{
+    fit_forward, ForwardFit, ForwardFitProblem, ForwardFitSettings, ForwardParam, Loss, DEFAULT,
+};
+use ecotwin::measure::telemetry::Telemetry;
+use ecotwin::vehicle::{SemCar, Vehicle};
+use serde::Serialize;
+
+use super::calibrate::CalibrateArgs;
+use super::measure::num;
+
+#[derive(Serialize)]
+struct ForwardCalibrationOut<'a> {
+    mode: &'static str,
+    fit: &'a ForwardFit,
+    before: &'a [ForwardComparison],
+    after: &'a [ForwardComparison],
+    data_issues: &'a [String],
+    vehicle_file: &'a std::path::Path,
+}
+
+/// The flags backward mode takes and forward mode does not: one clear error each.
+fn refuse_backward_flags(a: &CalibrateArgs) -> Result<()> {
+    let refused = [
+        (
+            !a.effects.is_empty(),
+            "--effects",
+            "fits effects in backward mode; forward mode fits the car's own parameters (--params)",
+        ),
+        (
+            !a.test.is_empty(),
+            "--test",
+            "is not available in forward mode yet: every log is fitted",
+        ),
+        (
+            a.cv.is_some(),
+            "--cv",
+            "is not available in forward mode yet",
+        ),
+        (
+            a.freeze,
+            "--freeze",
+            "concerns the file's effects, which the forward simulation does not model",
+        ),
+        (
+            a.trip_payload_sd_kg.is_some(),
+            "--trip-payload-sd-kg",
+            "is backward mode's; forward mode fits one mass (--params mass_kg)",
+        ),
+        (
+            a.common.plot.is_some(),
+            "--plot",
+            "draws no figures in forward mode yet",
+        ),
+        (
+            a.common.trip_table.is_some(),
+            "--trip-table",
+            "is backward mode's; forward mode fits one mass (--params mass_kg)",
+        ),
+    ];
+    for (given, flag, why) in refused {
+        if given {
+            bail!("{flag} with --mode forward: {flag} {why}");
+        }
+    }
+    Ok(())
+}
+
+/// `--params`: the named forward parameters, or the default set.
+fn params(a: &CalibrateArgs) -> Result<Vec<ForwardParam>> {
+    if a.params.is_empty() {
+        return Ok(DEFAULT.to_vec());
+    }
+    a.params
+        .iter()
+        .map(|n| ForwardParam::by_name(n.trim()).map_err(|e| anyhow::anyhow!("--params {n}: {e}")))
+        .collect()
+}
+
+/// The SEM car of `--vehicle`, or an error naming the flag.
+fn sem_car(a: &CalibrateArgs) -> Result<SemCar> {
+    match super::load_vehicle(&a.common.vehicle)? {
+        Vehicle::SemCar(car) => Ok(*car),
+        other => bail!(
+            "--mode forward needs a throttle-driven car (`kind = \"sem_car\"`): --vehicle {} is a {} vehicle; calibrate it in backward mode (without --mode forward)",
+            a.common.vehicle,
+            other.name()
+        ),
+    }
+}
+
+pub fn run(a: &CalibrateArgs, out: &mut dyn Write) -> Result<()> {
+    refuse_backward_flags(a)?;
+    let car = sem_car(a)?;
+    let params = params(a)?;
+    let mapping = super::measure::load_mapping(&a.common)?;
+    let scoring = a.common.laps.scoring()?;
+    let (mut logs, mut issues, mut splits) = (Vec::new(), Vec::new(), Vec::new());
+    for path in &a.common.telemetry {
+        let (tel, report) = Telemetry::from_csv(path, mapping.as_ref())?;
+        for i in &report.issues {
+            issues.push(format!("{}:{}: {}", path.display(), i.line, i.message));
+        }
+        for b in ecotwin::measure::forward::braking_stretches(&tel) {
+            issues.push(b.note(&path.display().to_string()));
+        }
+        splits.push(super::laps::split(&tel, &a.common.laps)?);
+        logs.push(tel);
+    }
+    let loss = if a.loss == "huber" {
+        Loss::Huber
+    } else {
+        Loss::SquaredError
+    };
+    let problem = ForwardFitProblem::new(&car.params, &params, &logs)?.with_loss(loss);
+    let fit = fit_forward(&problem, &ForwardFitSettings::default());
+    let fitted = SemCar::new(fit.car.clone(), &a.out.display().to_string())?;
+    let compare_all = |c: &SemCar| -> Result<Vec<ForwardComparison>> {
+        let mut rows = Vec::new();
+        for (tel, s) in logs.iter().zip(&splits) {
+            rows.extend(forward_compare_with(c, tel, Some(&s.split), &scoring)?);
+        }
+        Ok(rows)
+    };
+    let (before, after) = (compare_all(&car)?, compare_all(&fitted)?);
+    let mut file = fit.car.clone();
+    let written: Vec<&str> = fit
+        .params
+        .iter()
+        .filter(|p| p.written)
+        .map(|p| p.name)
+        .collect();
+    file.description = format!(
+        "{} — calibrated in forward mode ({})",
+        file.description,
+        if written.is_empty() {
+            "nothing determined: the file's values".to_string()
+        } else {
+            written.join(", ")
+        }
+    );
+    ecotwin::io::finite::check("calibrated vehicle", &file)?;
+    let text = toml::to_string(&file)?;
+    let o = ForwardCalibrationOut {
+        mode: "forward",
+        fit: &fit,
+        before: &before,
+        after: &after,
+        data_issues: &issues,
+        vehicle_file: &a.out,
+    };
+    let json = super::json("forward calibration", &o)?;
+    let mut files = Staged::new();
+    files.write(&a.out, text.as_bytes())?;
+    files.commit()?;
+    if a.common.json {
+        writeln!(out, "{json}")?;
+        return Ok(());
+    }
+    print_fit(&fit, &car.params.name, out)?;
+    print_pieces(&before, &after, out)?;
+    super::measure::print_issues(&issues, out)?;
+    writeln!(out, "calibrated vehicle: {}", a.out.display())?;
+    Ok(())
+}
+
+/// The fitted parameters, their correlation and the warnings.
+fn print_fit(fit: &ForwardFit, car: &str, out: &mut dyn Write) -> Result<()> {
+    writeln!(
+        out,
+        "forward fit of {car}: the logged throttle drives the car; {} row(s) in {} piece(s), residuals weighted by σ_v = {} m/s{}; {}",
+        fit.rows,
+        fit.pieces,
+        num(fit.sigma_speed_mps),
+        fit.sigma_current_a
+            .map_or(" (no current logged: speed only)".to_string(), |s| format!(", σ_I = {} A", num(s))),
+        match fit.loss {
+            Loss::SquaredError => "weighted least squares".to_string(),
+            Loss::Huber => format!("Huber loss, c = {}", ecotwin::measure::forward_fit::HUBER_C),
+        }
+    )?;
+    writeln!(
+        out,
+        "  {:<26} {:>11} {:>11} {:<24} {}",
+        "parameter", "file", "fitted", "± 1 sd", "range"
+    )?;
+    for p in &fit.params {
+        let sd = if p.sd.is_finite() {
+            format!("± {}", num(p.sd))
+        } else {
+            "-".to_string()
+        };
+        writeln!(
+            out,
+            "  {:<26} {:>11} {:>11} {:<24} [{}, {}]",
+            p.name,
+            num(p.initial),
+            if p.written {
+                num(p.value)
+            } else {
+                "(file)".into()
+            },
+            sd,
+            num(p.lower),
+            num(p.upper)
+        )?;
+        if let Some(r) = &p.reason {
+            writeln!(out, "      not written: {r}")?;
+        }
+    }
+    if fit.correlation_names.len() > 1 {
+        writeln!(out, "  correlation of the written parameters:")?;
+        for (i, row) in fit.correlation.iter().enumerate() {
+            let cells: Vec<String> = row.iter().map(|c| format!("{c:>+7.3}")).collect();
+            writeln!(
+                out,
+                "    {:<26} {}",
+                fit.correlation_names[i],
+                cells.join(" ")
+            )?;
+        }
+    }
+    writeln!(
+        out,
+        "  sd × {:.2} for autocorrelated residuals; cost Σψ(z)² {:.4e} → {:.4e}",
+        fit.sd_inflation, fit.cost_before, fit.cost_after
+    )?;
+    for w in &fit.warnings {
+        writeln!(out, "  warning: {w}")?;
+    }
+    Ok(())
+}
+
+/// The forward comparison of every piece, the file's car against the fitted one.
+fn print_pieces(
+    before: &[ForwardComparison],
+    after: &[ForwardComparison],
+    out: &mut dyn Write,
+) -> Result<()> {
+    writeln!(out, "piece                  car      distance m (log / model)  speed RMSE m/s  current RMSE A   measured J     model J    error J   error %")?;
+    for (b, af) in before.iter().zip(after) {
+        for (tag, r) in [("file", b), ("fitted", af)] {
+            writeln!(
+                out,
+                "{:<22} {:<8} {:>10.0} / {:<12.0} {:>12.2} {:>14} {:>12.0} {:>11.0} {:>+10.0} {:>9}",
+                r.file,
+                tag,
+                r.distance_measured_m,
+                r.distance_model_m,
+                r.speed_rmse_mps,
+                r.current_rmse_a
+                    .map_or("-".to_string(), |c| format!("{c:.2}")),
+                r.energy_measured_j,
+                r.energy_model_j,
+                r.score.energy_error_j,
+                r.score
+                    .energy_error_pct
+                    .map_or("-".to_string(), |e| format!("{e:+.1}"))
+            )?;
+            for w in &r.score.warnings {
+                writeln!(out, "  warning ({tag}): {w}")?;
+            }
+        }
+    }
+    if before.iter().any(|r| r.voltage_from_model) {
+        writeln!(
+            out,
+            "(no voltage logged: the measured energy is ∫ V_model·I_measured dt)"
+        )?;
+    }
+    Ok(())
+}
