@@ -95,9 +95,13 @@ pub const BRAKING_DECEL_MPS2: f64 = 0.3;
 /// Shortest braking stretch that ends a piece [s].
 pub const BRAKING_MIN_S: f64 = 2.0;
 
-/// A stretch of the log in which the car slows faster than it can coast with its throttle
-/// off: the driver brakes, which the log does not record, so the throttle cannot drive the
-/// twin through it (docs/measurement.md, "Forward mode").
+/// Speed below which a braking stretch has brought the car to a stop [m/s].
+pub const BRAKING_STOP_MPS: f64 = 1.0;
+
+/// A stretch of the log in which the car slows to a stop faster than it can coast with its
+/// throttle off: the driver brakes, which the log does not record, so the throttle cannot
+/// drive the twin through it and the model would coast on past the logged route
+/// (docs/measurement.md, "Forward mode").
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct Braking {
     /// Rows [first, last] of the log.
@@ -124,9 +128,11 @@ impl Braking {
     }
 }
 
-/// The braking stretches of a log: runs of at least [`BRAKING_MIN_S`] in which the throttle
-/// is off (≤ 2 %) and the speed, median-filtered over 5 rows against single-row GPS spikes,
-/// falls faster than [`BRAKING_DECEL_MPS2`] over ±0.5 s. None without a throttle channel.
+/// The braking stops of a log: runs of at least [`BRAKING_MIN_S`] in which the throttle is
+/// off (≤ 2 %) and the speed, median-filtered over 5 rows against single-row GPS spikes,
+/// falls faster than [`BRAKING_DECEL_MPS2`] over ±0.5 s, and that end below
+/// [`BRAKING_STOP_MPS`]. A slowing that does not end in a stop is left to the comparison
+/// (it shows as a speed error). None without a throttle channel.
 pub fn braking_stretches(tel: &Telemetry) -> Vec<Braking> {
     let Some(h) = tel.throttle.as_ref() else {
         return Vec::new();
@@ -155,7 +161,8 @@ pub fn braking_stretches(tel: &Telemetry) -> Vec<Braking> {
         while k + 1 < n && braking(k + 1) {
             k += 1;
         }
-        if t[k] - t[first] >= BRAKING_MIN_S {
+        let stopped = (k..(k + 3).min(n)).any(|j| v[j] < BRAKING_STOP_MPS);
+        if t[k] - t[first] >= BRAKING_MIN_S && stopped {
             out.push(Braking {
                 first_row: first,
                 last_row: k,
@@ -508,6 +515,52 @@ mod tests {
             (c.distance_model_m - sum.distance_m).abs() < 0.01 * sum.distance_m,
             "{c:?}"
         );
+    }
+
+    /// A log that cruises, then slows at 0.5 m/s² with the throttle off: a stop is braking
+    /// (found, and the piece ends where it begins); the same slowing that ends at 2.5 m/s is
+    /// not a stop and stays in the piece.
+    #[test]
+    fn braking_to_a_stop_ends_the_piece() {
+        let t: Vec<f64> = (0..=120).map(|k| k as f64 * 0.5).collect();
+        let log = |v_end: f64| {
+            let v: Vec<f64> = t
+                .iter()
+                .map(|&t| {
+                    if t < 40.0 {
+                        5.0
+                    } else {
+                        (5.0 - 0.5 * (t - 40.0)).max(v_end)
+                    }
+                })
+                .collect();
+            let h: Vec<f64> = t
+                .iter()
+                .map(|&t| if t < 40.0 { 0.3 } else { 0.0 })
+                .collect();
+            Telemetry::new("b", t.clone(), v)
+                .unwrap()
+                .with_channel(Channel::Throttle, h)
+                .unwrap()
+                .with_channel(Channel::BatteryCurrentA, vec![1.0; t.len()])
+                .unwrap()
+        };
+        let stop = log(0.0);
+        let b = braking_stretches(&stop);
+        assert_eq!(b.len(), 1, "{b:?}");
+        assert!(
+            (b[0].start_s - 40.0).abs() <= 1.0 && (b[0].end_s - 50.0).abs() <= 1.0,
+            "{b:?}"
+        );
+        let pieces = prepare_pieces(&stop).unwrap();
+        assert_eq!(pieces.len(), 1);
+        assert!(pieces[0].rows.end <= b[0].first_row, "{:?}", pieces[0].rows);
+        assert!(b[0]
+            .note("b")
+            .contains("braking, which the log does not record"));
+        let glide = log(2.5);
+        assert!(braking_stretches(&glide).is_empty());
+        assert_eq!(prepare_pieces(&glide).unwrap()[0].rows, 0..t.len());
     }
 
     #[test]

@@ -221,7 +221,7 @@ pub struct ForwardFitProblem {
 
 /// The robust noise scale of a logged channel from its second differences: for white noise
 /// of σ, Δ²x has variance 6σ², and 1.4826·MAD estimates a Gaussian's σ (Hampel 1974). A
-/// floor of 1 % of the channel's spread keeps a quantised, piecewise-constant channel from
+/// floor of 0.1 % of the channel's spread keeps a quantised, piecewise-constant channel from
 /// getting a zero (infinite-weight) scale.
 pub fn noise_scale(series: &[&[f64]]) -> f64 {
     let mut d2: Vec<f64> = series
@@ -231,7 +231,7 @@ pub fn noise_scale(series: &[&[f64]]) -> f64 {
     let all: Vec<f64> = series.iter().flat_map(|x| x.iter().copied()).collect();
     let spread = all.iter().cloned().fold(f64::NEG_INFINITY, f64::max)
         - all.iter().cloned().fold(f64::INFINITY, f64::min);
-    let floor = (0.01 * spread).max(1e-6);
+    let floor = (1e-3 * spread).max(1e-6);
     if d2.is_empty() {
         return floor;
     }
@@ -719,3 +719,7 @@ fn written_car(problem: &ForwardFitProblem, all: &[ForwardParam], x: &[f64]) -> 
     }
     car
 }
+
+#[cfg(test)]
+#[path = "forward_fit_tests.rs"]
+mod tests;

@@ -1,0 +1,269 @@
+//! `ecotwin calibrate --mode forward` from the command line: a car 25 kg heavier, with a 15 %
+//! stronger motor and C_rr 0.0035, drives the reference throttle on a straight flat track
+//! (`simulate --out`, whose trace is a telemetry file in the schema); the preset `sem-uc` is
+//! fitted to that trace, and the fitted car is what `compare`, `simulate` and `optimize` take.
+
+use std::path::Path;
+use std::process::{Command, Output};
+
+use serde_json::Value;
+
+fn ecotwin(dir: &Path, args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_ecotwin"))
+        .current_dir(dir)
+        .args(args)
+        .output()
+        .unwrap()
+}
+
+fn ok_json(dir: &Path, args: &[&str]) -> Value {
+    let o = ecotwin(dir, args);
+    assert!(
+        o.status.success(),
+        "{args:?}: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    serde_json::from_slice(&o.stdout).unwrap()
+}
+
+fn stderr_of_failure(dir: &Path, args: &[&str]) -> String {
+    let o = ecotwin(dir, args);
+    assert!(!o.status.success(), "{args:?} should fail");
+    String::from_utf8_lossy(&o.stderr).to_string()
+}
+
+/// The true car (from the preset's file) and a straight flat 5 km track, then the trace.
+fn test_day(dir: &Path) {
+    let o = ecotwin(dir, &["vehicle", "show", "sem-uc"]);
+    let preset = String::from_utf8(o.stdout).unwrap();
+    let truth = preset
+        .replace("vehicle_mass_kg = 92.0", "vehicle_mass_kg = 117.0")
+        .replace(
+            "torque_constant_nm_per_a = 0.0934",
+            "torque_constant_nm_per_a = 0.10741",
+        )
+        .replacen("crr = 0.0020", "crr = 0.0035", 1);
+    assert_ne!(truth, preset);
+    std::fs::write(dir.join("truth.toml"), truth).unwrap();
+    let mut csv = String::from("distance_m,elevation_m\n");
+    for k in 0..=50 {
+        csv.push_str(&format!("{},0.0\n", k * 100));
+    }
+    std::fs::write(dir.join("straight.csv"), csv).unwrap();
+    std::fs::write(
+        dir.join("straight.toml"),
+        "name = \"straight\"\nprofile_csv = \"straight.csv\"\nclosed_loop = false\nlap_length_m = 5000.0\nlaps = 1\nmin_average_speed_kmh = 5.0\nstanding_start = true\nfinal_stop = false\n",
+    )
+    .unwrap();
+    let o = ecotwin(
+        dir,
+        &[
+            "simulate",
+            "--vehicle",
+            "truth.toml",
+            "--track",
+            "straight.toml",
+            "--strategy",
+            "reference",
+            "--out",
+            "trace.csv",
+        ],
+    );
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+}
+
+fn param<'a>(fit: &'a Value, name: &str) -> &'a Value {
+    fit["fit"]["params"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|p| p["name"] == name)
+        .unwrap()
+}
+
+#[test]
+fn a_forward_fit_recovers_the_car_and_the_fitted_file_is_used_everywhere() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    test_day(d);
+    let fit = ok_json(
+        d,
+        &[
+            "calibrate",
+            "--mode",
+            "forward",
+            "--vehicle",
+            "sem-uc",
+            "--telemetry",
+            "trace.csv",
+            "--params",
+            "mass_kg,torque_constant_nm_per_a,crr",
+            "--out",
+            "cal.toml",
+            "--json",
+        ],
+    );
+    for (name, truth) in [
+        ("mass_kg", 187.0),
+        ("torque_constant_nm_per_a", 0.10741),
+        ("crr", 0.0035),
+    ] {
+        let p = param(&fit, name);
+        assert_eq!(p["written"], true, "{p}");
+        let v = p["value"].as_f64().unwrap();
+        assert!((v / truth - 1.0).abs() < 0.02, "{name}: {v} vs {truth}");
+    }
+    // the fitted file runs in compare (forward), simulate and optimize
+    let cmp = |vehicle: &str| {
+        let c = ok_json(
+            d,
+            &[
+                "compare",
+                "--vehicle",
+                vehicle,
+                "--telemetry",
+                "trace.csv",
+                "--json",
+            ],
+        );
+        c["trips"][0]["speed_rmse_mps"].as_f64().unwrap()
+    };
+    let (before, after) = (cmp("sem-uc"), cmp("cal.toml"));
+    assert!(after < 0.2 * before, "speed RMSE {after} vs {before}");
+    assert!(after < 0.05, "speed RMSE {after}");
+    let sim = ecotwin(d, &["simulate", "--vehicle", "cal.toml", "--json"]);
+    assert!(
+        sim.status.success(),
+        "{}",
+        String::from_utf8_lossy(&sim.stderr)
+    );
+    let text = std::fs::read_to_string(d.join("cal.toml")).unwrap();
+    assert!(
+        text.contains("calibrated in forward mode (mass_kg, torque_constant_nm_per_a, crr)"),
+        "{text}"
+    );
+}
+
+#[test]
+fn the_current_limit_the_trace_never_reaches_is_not_written() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    test_day(d);
+    // the reference throttle peaks at 90 % on a rolling car: the 25 A limit holds only for
+    // the first instants of the launch, which do not determine it
+    let fit = ok_json(
+        d,
+        &[
+            "calibrate",
+            "--mode",
+            "forward",
+            "--vehicle",
+            "sem-uc",
+            "--telemetry",
+            "trace.csv",
+            "--params",
+            "mass_kg,max_current_a",
+            "--out",
+            "cal.toml",
+            "--json",
+        ],
+    );
+    let lim = param(&fit, "max_current_a");
+    if lim["written"] == true {
+        let v = lim["value"].as_f64().unwrap();
+        let sd = lim["sd"].as_f64().unwrap();
+        assert!((v - 25.0).abs() <= 3.0 * sd, "{lim}");
+    } else {
+        assert!(lim["reason"].as_str().unwrap().len() > 10, "{lim}");
+        let text = std::fs::read_to_string(d.join("cal.toml")).unwrap();
+        assert!(text.contains("max_current_a = 25.0"), "{text}");
+    }
+}
+
+#[test]
+fn bad_input_names_the_flag_and_writes_nothing() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    test_day(d);
+    let base = ["calibrate", "--telemetry", "trace.csv", "--out", "cal.toml"];
+    let run = |extra: &[&str]| {
+        let mut a: Vec<&str> = base.to_vec();
+        a.extend_from_slice(extra);
+        stderr_of_failure(d, &a)
+    };
+    let e = run(&[
+        "--vehicle",
+        "sem-uc",
+        "--mode",
+        "forward",
+        "--params",
+        "mass",
+    ]);
+    assert!(e.contains("--params mass") && e.contains("mass_kg"), "{e}");
+    let e = run(&[
+        "--vehicle",
+        "sem-uc",
+        "--mode",
+        "forward",
+        "--effects",
+        "aux",
+    ]);
+    assert!(e.contains("--effects with --mode forward"), "{e}");
+    let e = run(&["--vehicle", "compact-bev", "--mode", "forward"]);
+    assert!(
+        e.contains("--mode forward needs a throttle-driven car"),
+        "{e}"
+    );
+    let e = run(&["--vehicle", "sem-uc", "--params", "crr"]);
+    assert!(e.contains("add --mode forward"), "{e}");
+    let e = run(&[
+        "--vehicle",
+        "sem-uc",
+        "--mode",
+        "forward",
+        "--params",
+        "crr,crr",
+    ]);
+    assert!(e.contains("`crr` is named twice"), "{e}");
+    assert!(!d.join("cal.toml").exists());
+}
+
+/// On the RAKATA log the fitted car stays on the logged route, so its piece is scored, and
+/// its speed and current follow the log more closely than the reference car's.
+#[test]
+fn rakata_forward_fit_is_scored() {
+    let log = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../shared/data/real/rakata-sem-urban/datalog22nov.csv");
+    if !log.exists() {
+        eprintln!(
+            "skipped: {} not found (the RAKATA log lives outside the repository)",
+            log.display()
+        );
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let log = log.to_str().unwrap();
+    let fit = ok_json(
+        dir.path(),
+        &[
+            "calibrate",
+            "--mode",
+            "forward",
+            "--vehicle",
+            "sem-uc",
+            "--mapping",
+            "rakata-sem",
+            "--telemetry",
+            log,
+            "--out",
+            "cal.toml",
+            "--json",
+        ],
+    );
+    let (b, a) = (&fit["before"][0], &fit["after"][0]);
+    assert!(b["energy_error_pct"].is_null(), "{b}");
+    assert!(a["energy_error_pct"].is_number(), "{a}");
+    for key in ["speed_rmse_mps", "current_rmse_a"] {
+        assert!(a[key].as_f64() < b[key].as_f64(), "{key}: {a} vs {b}");
+    }
+}
