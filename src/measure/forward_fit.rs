@@ -7,7 +7,7 @@
 //! over      θ_lower ≤ θ ≤ θ_upper
 //! ψ(z) = z                        (weighted least squares, the default), or
 //! ψ(z) = z for |z| ≤ c,  sign(z)·√(2c|z| − c²) otherwise   (Huber 1964, c = 1.345; ψ² = 2ρ_H)
-//! σ = 1.4826·MAD(Δ²x)/√6                                    (noise of each logged channel)
+//! σ = 1.4826·MAD(Δ²x)/√6      (noise of each logged channel; the current's on driven rows)
 //! ```
 //!
 //! The model rows come from [`ForwardPiece::simulate`], the one forward simulation: nothing of
@@ -189,6 +189,8 @@ fn absorb_loss_scale(car: &mut SemCarParams, scale: f64) {
 /// One log's piece with its logged speed and current, ready for the residuals.
 struct FitPiece {
     piece: ForwardPiece,
+    /// Rows with the throttle open (> 2 %).
+    driven: Vec<bool>,
     speed_mps: Vec<f64>,
     current_a: Option<Vec<f64>>,
 }
@@ -240,6 +242,30 @@ pub fn noise_scale(series: &[&[f64]]) -> f64 {
     (1.4826 * mad / 6f64.sqrt()).max(floor)
 }
 
+/// The runs of at least 3 consecutive rows of `x` whose `driven` flag is set (all of `x` when
+/// fewer than 10 rows are driven).
+fn driven_runs<'a>(x: &'a [f64], driven: &[bool]) -> Vec<&'a [f64]> {
+    if driven.iter().filter(|&&d| d).count() < 10 {
+        return vec![x];
+    }
+    let mut out = Vec::new();
+    let mut start = None;
+    for k in 0..=x.len() {
+        let on = driven.get(k).copied().unwrap_or(false);
+        match (on, start) {
+            (true, None) => start = Some(k),
+            (false, Some(s)) => {
+                if k - s >= 3 {
+                    out.push(&x[s..k]);
+                }
+                start = None;
+            }
+            _ => {}
+        }
+    }
+    out
+}
+
 /// ψ(z) of Huber's loss (ψ² = 2ρ_H): linear residuals inside ±c, square-root growth outside.
 fn huber(z: f64, c: f64) -> f64 {
     if z.abs() <= c {
@@ -269,6 +295,9 @@ impl ForwardFitProblem {
             for piece in prepare_pieces(tel)? {
                 let rows = piece.rows.clone();
                 pieces.push(FitPiece {
+                    driven: tel.throttle.as_ref().map_or(Vec::new(), |h| {
+                        h[rows.clone()].iter().map(|&h| h > 0.02).collect()
+                    }),
                     speed_mps: tel.speed_mps[rows.clone()].to_vec(),
                     current_a: tel.battery_current_a.as_ref().map(|c| c[rows].to_vec()),
                     piece,
@@ -276,16 +305,19 @@ impl ForwardFitProblem {
             }
         }
         let speeds: Vec<&[f64]> = pieces.iter().map(|p| p.speed_mps.as_slice()).collect();
+        // the current's noise where current flows: the chopper's ripple is absent while gliding
         let currents: Vec<&[f64]> = pieces
             .iter()
-            .filter_map(|p| p.current_a.as_deref())
+            .filter_map(|p| p.current_a.as_deref().map(|c| driven_runs(c, &p.driven)))
+            .flatten()
             .collect();
+        let with_current = pieces.iter().all(|p| p.current_a.is_some());
         Ok(ForwardFitProblem {
             loss: Loss::default(),
             base: base.clone(),
             params: params.to_vec(),
             sigma_speed_mps: noise_scale(&speeds),
-            sigma_current_a: (currents.len() == pieces.len()).then(|| noise_scale(&currents)),
+            sigma_current_a: with_current.then(|| noise_scale(&currents)),
             pieces,
         })
     }
