@@ -102,7 +102,7 @@ section_optimizers() {
 }
 
 section_validation_rakata() {
-    say "docs/validation.md §7 (RAKATA) and docs/measurement.md (Laps): the SEM car on the RAKATA log, per lap, before and after calibrating"
+    say "docs/validation.md §7.1 (RAKATA) and docs/measurement.md (Forward mode, Laps, Forward-mode fit): the SEM car on the RAKATA log, before and after calibrating backward and forward"
     local D=../shared/data/real/rakata-sem-urban d
     if [[ ! -f "$D/datalog22nov.csv" ]]; then
         echo "skipped: $D not found (the RAKATA log lives outside the repository)"
@@ -114,6 +114,13 @@ section_validation_rakata() {
         run "$E" calibrate --vehicle sem-uc --mapping rakata-sem --telemetry "$D/datalog22nov.csv" --effects "$fx" --out "$d/cal-$fx.toml"
         run "$E" compare --vehicle "$d/cal-$fx.toml" --mapping rakata-sem --telemetry "$D/datalog22nov.csv"
     done
+    # forward mode: the default parameters, then with the drag area and the duty, then the Huber loss
+    run "$E" calibrate --mode forward --vehicle sem-uc --mapping rakata-sem --telemetry "$D/datalog22nov.csv" --out "$d/cal.toml"
+    run "$E" compare --vehicle "$d/cal.toml" --mapping rakata-sem --telemetry "$D/datalog22nov.csv"
+    run "$E" optimize --vehicle "$d/cal.toml" --out "$d/opt"
+    run "$E" calibrate --mode forward --vehicle sem-uc --mapping rakata-sem --telemetry "$D/datalog22nov.csv" --params mass_kg,torque_constant_nm_per_a,max_current_a,crr,cda_m2,duty_max --out "$d/cal6.toml"
+    run "$E" calibrate --mode forward --vehicle sem-uc --mapping rakata-sem --telemetry "$D/datalog22nov.csv" --params mass_kg,torque_constant_nm_per_a,gear_ratio,max_current_a --out "$d/cal-gear.toml"
+    run "$E" calibrate --mode forward --vehicle sem-uc --mapping rakata-sem --telemetry "$D/datalog22nov.csv" --loss huber --out "$d/cal-huber.toml"
     rm -rf "$d"
 }
 

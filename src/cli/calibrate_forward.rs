@@ -133,6 +133,7 @@ pub fn run(a: &CalibrateArgs, out: &mut dyn Write) -> Result<()> {
     };
     let (before, after) = (compare_all(&car)?, compare_all(&fitted)?);
     let mut file = fit.car.clone();
+    file.name = format!("{}-fitted", file.name);
     let written: Vec<&str> = fit
         .params
         .iter()

@@ -1,6 +1,6 @@
 //! Forward-mode fit of a SEM car to its own test-day log: the parameters θ of the car for
 //! which the logged throttle, driven through the forward simulation, reproduces the logged
-//! speed and battery current (docs/measurement.md, "Forward-mode fit"; docs/model.md §12).
+//! speed and battery current (docs/measurement.md, "Forward-mode fit"; docs/model.md §18).
 //!
 //! ```text
 //! minimise  Σ_pieces Σ_rows  ψ((v_model,k(θ) − v_k)/σ_v)² + ψ((I_model,k(θ) − I_k)/σ_I)²
@@ -474,7 +474,8 @@ pub struct ForwardFit {
     pub correlation_names: Vec<&'static str>,
     #[serde(serialize_with = "crate::io::finite::matrix_null_if_not_finite")]
     pub correlation: Vec<Vec<f64>>,
-    /// Warnings of every round (bounds, identifiability, correlations).
+    /// Warnings of the last round (bounds, identifiability, correlations, conditioning);
+    /// why an earlier round's parameter was fixed is in its `reason`.
     pub warnings: Vec<String>,
     /// The loss used.
     pub loss: Loss,
@@ -590,11 +591,8 @@ pub fn fit_forward(problem: &ForwardFitProblem, settings: &ForwardFitSettings) -
         };
         let names: Vec<&str> = round.active.iter().map(|&j| all[j].name()).collect();
         let names_owned: Vec<String> = names.iter().map(|s| s.to_string()).collect();
-        for w in warnings_for(&names_owned, &round.fit) {
-            if !warnings.contains(&w) {
-                warnings.push(w);
-            }
-        }
+        // the warnings of the round that is kept (earlier rounds' are in the reasons)
+        warnings = warnings_for(&names_owned, &round.fit);
         let bad = (0..round.active.len())
             .filter_map(|j| rejection(&round, &names, j).map(|(badness, r)| (j, badness, r)))
             .fold(None, |worst: Option<(usize, f64, String)>, b| match worst {
