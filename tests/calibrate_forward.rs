@@ -72,6 +72,27 @@ fn test_day(dir: &Path) {
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
 }
 
+/// `calibrate --mode forward` of `sem-uc` on the trace, fitting `params`, as JSON.
+fn fit_json(d: &Path, params: &str) -> Value {
+    ok_json(
+        d,
+        &[
+            "calibrate",
+            "--mode",
+            "forward",
+            "--vehicle",
+            "sem-uc",
+            "--telemetry",
+            "trace.csv",
+            "--params",
+            params,
+            "--out",
+            "cal.toml",
+            "--json",
+        ],
+    )
+}
+
 fn param<'a>(fit: &'a Value, name: &str) -> &'a Value {
     fit["fit"]["params"]
         .as_array()
@@ -86,23 +107,7 @@ fn a_forward_fit_recovers_the_car_and_the_fitted_file_is_used_everywhere() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
     test_day(d);
-    let fit = ok_json(
-        d,
-        &[
-            "calibrate",
-            "--mode",
-            "forward",
-            "--vehicle",
-            "sem-uc",
-            "--telemetry",
-            "trace.csv",
-            "--params",
-            "mass_kg,torque_constant_nm_per_a,crr",
-            "--out",
-            "cal.toml",
-            "--json",
-        ],
-    );
+    let fit = fit_json(d, "mass_kg,torque_constant_nm_per_a,crr");
     for (name, truth) in [
         ("mass_kg", 187.0),
         ("torque_constant_nm_per_a", 0.10741),
@@ -151,23 +156,7 @@ fn the_current_limit_the_trace_never_reaches_is_not_written() {
     test_day(d);
     // the reference throttle peaks at 90 % on a rolling car: the 25 A limit holds only for
     // the first instants of the launch, which do not determine it
-    let fit = ok_json(
-        d,
-        &[
-            "calibrate",
-            "--mode",
-            "forward",
-            "--vehicle",
-            "sem-uc",
-            "--telemetry",
-            "trace.csv",
-            "--params",
-            "mass_kg,max_current_a",
-            "--out",
-            "cal.toml",
-            "--json",
-        ],
-    );
+    let fit = fit_json(d, "mass_kg,max_current_a");
     let lim = param(&fit, "max_current_a");
     if lim["written"] == true {
         let v = lim["value"].as_f64().unwrap();

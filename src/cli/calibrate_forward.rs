@@ -247,25 +247,15 @@ fn print_pieces(
     after: &[ForwardComparison],
     out: &mut dyn Write,
 ) -> Result<()> {
-    writeln!(out, "piece                  car      distance m (log / model)  speed RMSE m/s  current RMSE A   measured J     model J    error J   error %")?;
+    writeln!(out, "piece                car        distance m (log / model)  speed RMSE m/s  current RMSE A   measured J     model J    error J   error %")?;
     for (b, af) in before.iter().zip(after) {
         for (tag, r) in [("file", b), ("fitted", af)] {
             writeln!(
                 out,
-                "{:<22} {:<8} {:>10.0} / {:<12.0} {:>12.2} {:>14} {:>12.0} {:>11.0} {:>+10.0} {:>9}",
+                "{:<20} {:<8} {}",
                 r.file,
                 tag,
-                r.distance_measured_m,
-                r.distance_model_m,
-                r.speed_rmse_mps,
-                r.current_rmse_a
-                    .map_or("-".to_string(), |c| format!("{c:.2}")),
-                r.energy_measured_j,
-                r.energy_model_j,
-                r.score.energy_error_j,
-                r.score
-                    .energy_error_pct
-                    .map_or("-".to_string(), |e| format!("{e:+.1}"))
+                super::laps::forward_cells(r)
             )?;
             for w in &r.score.warnings {
                 writeln!(out, "  warning ({tag}): {w}")?;

@@ -173,6 +173,23 @@ pub fn print_laps(
     Ok(())
 }
 
+/// A forward piece's figures from its distance on, as the forward tables print them:
+/// distance (log / model), speed RMSE, current RMSE, measured and model energy, error J and %.
+pub(super) fn forward_cells(r: &ecotwin::measure::forward::ForwardComparison) -> String {
+    format!(
+        "{:>12.0} / {:<9.0} {:>12.2} {:>14} {:>12.0} {:>11.0} {:>+10.0} {:>9}",
+        r.distance_measured_m,
+        r.distance_model_m,
+        r.speed_rmse_mps,
+        r.current_rmse_a
+            .map_or("-".to_string(), |c| format!("{c:.2}")),
+        r.energy_measured_j,
+        r.energy_model_j,
+        r.score.energy_error_j,
+        pct(&r.score)
+    )
+}
+
 /// One forward run's laps, for the JSON output.
 #[derive(Serialize)]
 struct ForwardLaps<'a> {
@@ -263,18 +280,10 @@ pub fn run_forward_compare(
     for r in &rows {
         writeln!(
             out,
-            "{:<20} {:>10.1} {:>12.0} / {:<9.0} {:>12.2} {:>14} {:>12.0} {:>11.0} {:>+10.0} {:>9}",
+            "{:<20} {:>10.1} {}",
             r.file,
             r.duration_s,
-            r.distance_measured_m,
-            r.distance_model_m,
-            r.speed_rmse_mps,
-            r.current_rmse_a
-                .map_or("-".to_string(), |c| format!("{c:.2}")),
-            r.energy_measured_j,
-            r.energy_model_j,
-            r.score.energy_error_j,
-            pct(&r.score)
+            forward_cells(r)
         )?;
         for w in &r.score.warnings {
             writeln!(out, "  warning: {}: {w}", r.file)?;
