@@ -191,8 +191,8 @@ fn print_fit(fit: &ForwardFit, car: &str, out: &mut dyn Write) -> Result<()> {
     )?;
     writeln!(
         out,
-        "  {:<26} {:>11} {:>11} {:<24} {}",
-        "parameter", "file", "fitted", "± 1 sd", "range"
+        "  {:<26} {:>11} {:>11} {:<24} range",
+        "parameter", "file", "fitted", "± 1 sd"
     )?;
     for p in &fit.params {
         let sd = if p.sd.is_finite() {

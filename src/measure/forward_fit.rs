@@ -21,8 +21,7 @@
 //! standard deviation multiplied by √((1 + ρ)/(1 − ρ)), ρ the lag-1 autocorrelation of the
 //! weighted residuals (the larger of the two channels'): residuals of a simulated trace are
 //! not independent row to row, and n(1 − ρ)/(1 + ρ) is the effective number of rows of an
-//! AR(1) series (Bayley & Hammersley 1946; von Storch & Zwiers, *Statistical Analysis in
-//! Climate Research*, §17.1).
+//! AR(1) series (Bayley & Hammersley 1946, *JRSS Suppl.* 8, 184–197).
 
 use rayon::prelude::*;
 use serde::Serialize;
@@ -37,8 +36,8 @@ use crate::vehicle::{SemCar, SemCarParams};
 pub const HUBER_C: f64 = 1.345;
 
 /// A parameter of the SEM car that the forward fit can adjust. Each changes the map from
-/// throttle to current, wheel force and speed; the file keys they write are named in
-/// [`ForwardParam::name`]'s table in docs/measurement.md.
+/// throttle to current, wheel force and speed (the keys each writes: docs/measurement.md,
+/// "Forward-mode fit").
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "snake_case")]
 pub enum ForwardParam {
@@ -692,6 +691,11 @@ fn finish(
         correlation = r.fit.correlation.clone();
         inflation = r.inflation;
     }
+    let is_written = |j: usize| reasons[j].is_none() && last.is_some();
+    let written: Vec<(ForwardParam, f64)> = (0..all.len())
+        .filter(|&j| is_written(j))
+        .map(|j| (all[j], x[j]))
+        .collect();
     let params = all
         .iter()
         .enumerate()
@@ -704,7 +708,7 @@ fn finish(
                 sd: sd[j],
                 lower,
                 upper,
-                written: reasons[j].is_none() && last.is_some(),
+                written: is_written(j),
                 reason: reasons[j].clone(),
             }
         })
@@ -723,29 +727,23 @@ fn finish(
         cost_after,
         rows: problem.pieces.iter().map(|p| p.speed_mps.len()).sum(),
         pieces: problem.pieces.len(),
-        car: written_car(problem, all, &x),
+        car: written_car(problem, &written),
     }
 }
 
-/// The car file with the written values; a gear ratio as teeth (the pinion kept, the
-/// nearest crown), not as the equivalent motor the fit simulated.
-fn written_car(problem: &ForwardFitProblem, all: &[ForwardParam], x: &[f64]) -> SemCarParams {
-    let gear = all.iter().position(|&p| p == ForwardParam::GearRatio);
-    let others: Vec<ForwardParam> = all
+/// The car file with the `written` values only (every other key as in the file); a gear
+/// ratio as teeth (the pinion kept, the nearest crown), not as the equivalent motor the fit
+/// simulated.
+fn written_car(problem: &ForwardFitProblem, written: &[(ForwardParam, f64)]) -> SemCarParams {
+    let (gear, others): (Vec<_>, Vec<_>) = written
         .iter()
-        .copied()
-        .filter(|&p| p != ForwardParam::GearRatio)
-        .collect();
-    let xo: Vec<f64> = all
-        .iter()
-        .zip(x)
-        .filter(|(p, _)| **p != ForwardParam::GearRatio)
-        .map(|(_, &v)| v)
-        .collect();
-    let mut car = apply(&problem.base, &others, &xo);
-    if let Some(g) = gear {
+        .partition(|(p, _)| *p == ForwardParam::GearRatio);
+    let params: Vec<ForwardParam> = others.iter().map(|(p, _)| *p).collect();
+    let values: Vec<f64> = others.iter().map(|(_, v)| *v).collect();
+    let mut car = apply(&problem.base, &params, &values);
+    if let Some((_, g)) = gear.first() {
         let pinion = car.transmission.pinion_teeth as f64;
-        car.transmission.crown_teeth = (x[g] * pinion).round().clamp(1.0, 10_000.0) as u32;
+        car.transmission.crown_teeth = (g * pinion).round().clamp(1.0, 10_000.0) as u32;
     }
     car
 }

@@ -90,8 +90,12 @@ fn noisy_log(car: &SemCarParams, seed: u64) -> Telemetry {
 }
 
 fn fit_of(params: &[ForwardParam], tel: &Telemetry) -> ForwardFit {
-    let problem =
-        ForwardFitProblem::new(&presets::sem_car_params(), params, &[tel.clone()]).unwrap();
+    let problem = ForwardFitProblem::new(
+        &presets::sem_car_params(),
+        params,
+        std::slice::from_ref(tel),
+    )
+    .unwrap();
     fit_forward(&problem, &ForwardFitSettings::default())
 }
 
