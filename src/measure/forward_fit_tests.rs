@@ -164,10 +164,8 @@ fn motor_constant_and_gear_are_flagged_as_one_combination() {
         "{}: {reason}",
         unwritten.name
     );
-    assert!(fit
-        .warnings
-        .iter()
-        .any(|w| w.contains("torque_constant_nm_per_a") && w.contains("gear_ratio")));
+    let partner = if k.written { k.name } else { g.name };
+    assert!(reason.contains(partner), "{reason}");
     let written_kg = if k.written {
         k.value * presets::sem_car_params().transmission.ratio()
     } else {
