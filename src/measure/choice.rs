@@ -15,7 +15,9 @@
 //! quantity the user scores, by **inner cross-validation on the training trips**: the
 //! training trips are split into K = min(n, 5) folds (trip i in fold i mod K); each
 //! candidate is fitted on the other folds and scores the trips of its fold; its figure is
-//! the mean |trip energy error| over the training trips, each scored once, e_CV =
+//! the mean |trip energy error| over the training trips, each scored once (the effects the
+//! model already carries are refitted on the other folds with every option, "nothing new"
+//! included, so that no option is scored on trips it was fitted on), e_CV =
 //! (1/n)·Σ_i |E_model,i − E_measured,i| / E_measured,i (Stone 1974; Hastie, Tibshirani &
 //! Friedman, *The Elements of Statistical Learning*, 2nd ed., §7.10).
 //!
@@ -74,6 +76,7 @@ fn inner_cv_error(
     folds: usize,
     window_s: f64,
 ) -> Option<f64> {
+    let own_first = model.release_folded().1.first().map(|(e, _)| *e);
     let errors: Vec<Option<Vec<f64>>> = (0..folds)
         .into_par_iter()
         .map(|f| {
@@ -86,7 +89,10 @@ fn inner_cv_error(
                     .collect()
             };
             let (test, train) = (part(true), part(false));
-            let fitted = match effect {
+            // fitting nothing new still refits the effects the model already carries on
+            // the other folds: scored with the values fitted on every training trip, the
+            // incumbent "nothing" would be scored in sample and beat every challenger
+            let fitted = match effect.or(own_first) {
                 None => model.clone(),
                 Some(e) => {
                     calibrate_with(model, &[e], &train, &test, window_s, OwnEffects::Refit)
@@ -238,6 +244,37 @@ mod tests {
                 t
             })
             .collect()
+    }
+
+    /// "Nothing new" on a model that already carries an effect is scored out of fold: the
+    /// carried effect is refitted on the other folds, as it is with every challenger. Each
+    /// trip has its own auxiliary load (1 000 … 2 500 W), so a load fitted on all of them
+    /// scores each trip better in sample than a load fitted without it.
+    #[test]
+    fn nothing_new_refits_the_carried_effects_out_of_fold() {
+        let Vehicle::SimpleEv(ev) = presets::vehicle("minibus-ev").unwrap() else {
+            unreachable!("minibus-ev is a simple EV")
+        };
+        let base = Model::simple(ev).unwrap();
+        let aux = by_name("aux").unwrap();
+        let trips: Vec<Trip> = (0..5)
+            .map(|k| trip(&base, &[(aux, vec![1000.0 + 375.0 * k as f64])], k as f64))
+            .collect();
+        let carried = calibrate_with(&base, &[aux], &trips, &[], 60.0, OwnEffects::Refit)
+            .unwrap()
+            .calibrated;
+        let in_sample = compare(&carried, &trips, 1e9)
+            .overall
+            .mean_abs_trip_error_pct;
+        let nothing = inner_cv_error(&carried, None, &trips, 5, 60.0).unwrap();
+        let aux_again = inner_cv_error(&carried, Some(aux), &trips, 5, 60.0).unwrap();
+        // naming the carried effect again refits it: the same folds, the same fits
+        assert!(
+            (nothing - aux_again).abs() < 1e-9,
+            "{nothing} vs {aux_again}"
+        );
+        // out of fold the spread of the loads is not fitted to each trip
+        assert!(nothing > in_sample + 0.1, "{nothing} vs {in_sample}");
     }
 
     #[test]
