@@ -245,6 +245,12 @@ pub fn identifiability_warnings(
 fn uncertainty(jm: &DMatrix<f64>, sse: f64, n: usize) -> (Vec<f64>, Vec<Vec<f64>>, f64) {
     let k = jm.ncols();
     let jtj = jm.transpose() * jm;
+    if jtj.iter().any(|x| !x.is_finite()) {
+        // a residual or its slope overflowed (e.g. weights of a class whose variance is at
+        // its floor on noise-free data): nothing is determined, and an SVD of a matrix with
+        // NaN panics or does not end
+        return undetermined(k, f64::INFINITY);
+    }
     // scale to unit diagonal for a meaningful condition number
     let d: Vec<f64> = (0..k).map(|j| jtj[(j, j)].max(1e-300).sqrt()).collect();
     let scaled = DMatrix::from_fn(k, k, |i, j| jtj[(i, j)] / (d[i] * d[j]));
@@ -272,23 +278,35 @@ fn uncertainty(jm: &DMatrix<f64>, sse: f64, n: usize) -> (Vec<f64>, Vec<Vec<f64>
                 .collect();
             (sd, corr, condition)
         }
-        None => (
-            vec![f64::INFINITY; k],
-            (0..k)
-                .map(|i| {
-                    (0..k)
-                        .map(|j| if i == j { 1.0 } else { f64::NAN })
-                        .collect()
-                })
-                .collect(),
-            condition,
-        ),
+        None => undetermined(k, condition),
     }
+}
+
+/// The uncertainty of `k` parameters none of which the data determine: infinite standard
+/// deviations, correlations unknown.
+fn undetermined(k: usize, condition: f64) -> (Vec<f64>, Vec<Vec<f64>>, f64) {
+    let corr = (0..k)
+        .map(|i| {
+            (0..k)
+                .map(|j| if i == j { 1.0 } else { f64::NAN })
+                .collect()
+        })
+        .collect();
+    (vec![f64::INFINITY; k], corr, condition)
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn an_overflowed_jacobian_is_undetermined_not_a_panic() {
+        let jm = DMatrix::from_row_slice(3, 2, &[1.0, 2.0, f64::INFINITY, 0.5, 3.0, f64::NAN]);
+        let (sd, corr, condition) = uncertainty(&jm, 1.0, 3);
+        assert!(sd.iter().all(|s| s.is_infinite()), "{sd:?}");
+        assert!(condition.is_infinite());
+        assert_eq!(corr[0][0], 1.0);
+    }
 
     #[test]
     fn fits_an_exponential_and_its_uncertainty() {
