@@ -368,3 +368,60 @@ fn leave_one_trip_out_scores_every_trip_on_a_fit_it_never_saw() {
         "{err}"
     );
 }
+
+/// `explain --cv loo`: the whole loop runs on all trips but one, for every trip, and chooses,
+/// fits and stops on those trips alone; each held-out trip is scored with what its loop
+/// added. The steps of the loop on every trip stay at the top of the JSON; it refuses
+/// `--test`.
+#[test]
+fn explain_cross_validates_the_whole_loop() {
+    let dir = tempfile::tempdir().unwrap();
+    let trips = synth(dir.path(), "aux", &["extra_w=1500"], 3, 37);
+    let vehicle = dir.path().join("vehicle.json");
+    let vehicle = vehicle.to_str().unwrap();
+    let out = dir.path().join("explained.toml");
+    let out = out.to_str().unwrap();
+    let e = json(&with_trips(
+        &["explain", "--vehicle", vehicle],
+        &trips,
+        &["--cv", "loo", "--out", out, "--json"],
+    ));
+    assert_eq!(e["steps"][0]["effect"], "aux", "{e}");
+    let cv = &e["cross_validation"];
+    let folds = cv["folds"].as_array().unwrap();
+    assert_eq!(folds.len(), 3, "{cv}");
+    for f in folds {
+        assert_eq!(f["effects"][0], "aux", "{cv}");
+        let (nominal, held) = (
+            f["nominal_error_pct"].as_f64().unwrap(),
+            f["error_pct"].as_f64().unwrap(),
+        );
+        assert!(held.abs() < 0.4 * nominal.abs(), "{cv}");
+    }
+    let (ok, text, _) = ecotwin(&with_trips(
+        &["explain", "--vehicle", vehicle],
+        &trips,
+        &["--cv", "loo", "--out", out],
+    ));
+    assert!(
+        ok && text.contains("effects that the loop added on the others")
+            && text.contains("mean |held-out error|"),
+        "{text}"
+    );
+    // without --cv the JSON has no cross-validation
+    let e = json(&with_trips(
+        &["explain", "--vehicle", vehicle],
+        &trips,
+        &["--out", out, "--json"],
+    ));
+    assert!(e.get("cross_validation").is_none(), "{e}");
+    let (ok, _, err) = ecotwin(&with_trips(
+        &["explain", "--vehicle", vehicle],
+        &trips,
+        &["--cv", "loo", "--test", "2", "--out", out],
+    ));
+    assert!(
+        !ok && err.contains("--cv loo holds out every trip in turn"),
+        "{err}"
+    );
+}

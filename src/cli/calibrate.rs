@@ -83,14 +83,15 @@ struct CalibrateOut<'a> {
     laps: Option<super::laps::BeforeAfterLaps<'a>>,
 }
 
-/// The leave-one-trip-out table.
-fn print_cross_validation(
+/// The leave-one-trip-out table; `how` says how each trip's effects were found.
+pub(super) fn print_cross_validation(
     cv: &ecotwin::measure::crossval::CrossValidation,
+    how: &str,
     out: &mut dyn Write,
 ) -> Result<()> {
     writeln!(
         out,
-        "leave-one-trip-out: each trip scored with the effects chosen and fitted on the others"
+        "leave-one-trip-out: each trip scored with the effects {how}"
     )?;
     writeln!(
         out,
@@ -267,7 +268,7 @@ pub fn run_calibrate(a: &CalibrateArgs, out: &mut dyn Write) -> Result<()> {
     }
     print_fit(a, &cal, train.len(), &l.scoring, out)?;
     if let Some(cv) = &cv {
-        print_cross_validation(cv, out)?;
+        print_cross_validation(cv, "chosen and fitted on the others", out)?;
     }
     if let Some(laps) = &o.laps {
         laps.print(out)?;

@@ -4,13 +4,15 @@
 use std::io::Write;
 use std::path::PathBuf;
 
-use anyhow::Result;
+use anyhow::{bail, Result};
 use clap::Args;
 use ecotwin::io::staged::Staged;
+use ecotwin::measure::crossval::{explain_leave_one_out, CrossValidation};
 use ecotwin::measure::diagnose::DiagnoseSettings;
-use ecotwin::measure::explain::explain;
+use ecotwin::measure::explain::{explain, Explanation};
+use serde::Serialize;
 
-use super::calibrate::{split_trips, vehicle_toml};
+use super::calibrate::{print_cross_validation, split_trips, vehicle_toml};
 use super::measure::{load, num, print_notes, MeasureArgs};
 
 #[derive(Debug, Args)]
@@ -24,13 +26,30 @@ pub struct ExplainArgs {
     /// Most steps (effects added), 1 to 10.
     #[arg(long, default_value_t = 4)]
     pub max_steps: usize,
+    /// Cross-validate the loop: `loo` runs the whole loop on all trips but one, for every
+    /// trip (each loop chooses, fits and stops on its own trips), and prints each held-out
+    /// trip's error with the effects its loop added, and their mean.
+    #[arg(long, value_parser = ["loo"])]
+    pub cv: Option<String>,
     /// Where to write the vehicle after the last step.
     #[arg(long, default_value = "out/explained-vehicle.toml")]
     pub out: PathBuf,
 }
 
+/// The `--json` output: the steps (as before, at the top level) and the cross-validation.
+#[derive(Serialize)]
+struct ExplainOut<'a> {
+    #[serde(flatten)]
+    explanation: &'a Explanation,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    cross_validation: Option<&'a CrossValidation>,
+}
+
 pub fn run_explain(a: &ExplainArgs, out: &mut dyn Write) -> Result<()> {
     super::simulate::check_range("--max-steps", a.max_steps as f64, 1.0, 10.0)?;
+    if a.cv.is_some() && !a.test.is_empty() {
+        bail!("--cv loo holds out every trip in turn: it does not take --test");
+    }
     let l = load(&a.common)?;
     let (train, test) = split_trips(&l.trips, &a.test)?;
     let settings = DiagnoseSettings {
@@ -38,10 +57,25 @@ pub fn run_explain(a: &ExplainArgs, out: &mut dyn Write) -> Result<()> {
         ..DiagnoseSettings::default()
     };
     let e = explain(&l.model, &train, &test, &settings, a.max_steps)?;
+    let cv = match a.cv {
+        Some(_) => Some(explain_leave_one_out(
+            &l.model,
+            &l.trips,
+            &settings,
+            a.max_steps,
+        )?),
+        None => None,
+    };
     let added: Vec<String> = e.steps.iter().map(|s| s.effect.clone()).collect();
     let mut files = Staged::new();
     files.write(&a.out, vehicle_toml(&e.model, &added)?.as_bytes())?;
-    let json = super::json("explanation", &e)?;
+    let json = super::json(
+        "explanation",
+        &ExplainOut {
+            explanation: &e,
+            cross_validation: cv.as_ref(),
+        },
+    )?;
     let figure = match &a.common.plot {
         Some(dir) => Some(steps_figure(&mut files, &e, dir)?),
         None => None,
@@ -85,6 +119,9 @@ pub fn run_explain(a: &ExplainArgs, out: &mut dyn Write) -> Result<()> {
         }
     }
     writeln!(out, "stopped: {}", e.stopped)?;
+    if let Some(cv) = &cv {
+        print_cross_validation(cv, "that the loop added on the others", out)?;
+    }
     writeln!(out, "vehicle: {}", a.out.display())?;
     if let Some(f) = &figure {
         writeln!(out, "figure: {}", f.display())?;

@@ -10,6 +10,7 @@ use crate::error::Result;
 use crate::measure::calibrate::{calibrate_trips, default_choice, OwnEffects, TripPayloadPrior};
 use crate::measure::compare::compare;
 use crate::measure::diagnose::DiagnoseSettings;
+use crate::measure::explain::explain;
 use crate::measure::model::Model;
 use crate::measure::trip::{Trip, TripMass};
 
@@ -46,6 +47,64 @@ pub fn leave_one_trip_out(
     own: OwnEffects,
     payload: Option<TripPayloadPrior>,
 ) -> Result<CrossValidation> {
+    let held_as = |held: &Trip| match payload {
+        Some(p) if p.mean_kg != 0.0 && matches!(held.mass, TripMass::Nominal(_)) => held
+            .clone()
+            .with_mass(TripMass::Nominal(held.mass.kg() + p.mean_kg)),
+        _ => held.clone(),
+    };
+    each_held_out(model, trips, held_as, |train, held| {
+        let effects: Vec<&'static dyn Effect> = if named.is_empty() {
+            match default_choice(model, train, settings) {
+                Ok(name) => vec![by_name(&name)?],
+                Err(_) => return Ok(None),
+            }
+        } else {
+            named.to_vec()
+        };
+        let cal = calibrate_trips(
+            model,
+            &effects,
+            train,
+            std::slice::from_ref(held),
+            settings.window_s,
+            own,
+            payload,
+        )?;
+        let names = cal.specs.iter().map(|s| s.name.clone()).collect();
+        Ok(Some((names, cal.calibrated)))
+    })
+}
+
+/// Leave-one-trip-out of the whole measurement loop ([`explain`]): for every trip k the loop
+/// runs on the other trips alone (it chooses, fits and stops on them: the held-out trip never
+/// stops it), and trip k is scored with the model of its last step. This is the held-out
+/// figure of what the tool does unaided, with no effect named by the user.
+pub fn explain_leave_one_out(
+    model: &Model,
+    trips: &[Trip],
+    settings: &DiagnoseSettings,
+    max_steps: usize,
+) -> Result<CrossValidation> {
+    each_held_out(model, trips, Trip::clone, |train, _| {
+        let e = explain(model, train, &[], settings, max_steps)?;
+        if e.steps.is_empty() {
+            return Ok(None);
+        }
+        let names = e.steps.iter().map(|s| s.effect.clone()).collect();
+        Ok(Some((names, e.model)))
+    })
+}
+
+/// The folds: for every trip with a measured energy, `fit` on the others (`None`: nothing is
+/// fitted, the model as given scores it) and the held-out trip, as `held_as` makes it, scored
+/// with that fit.
+fn each_held_out(
+    model: &Model,
+    trips: &[Trip],
+    held_as: impl Fn(&Trip) -> Trip,
+    mut fit: impl FnMut(&[Trip], &Trip) -> Result<Option<(Vec<String>, Model)>>,
+) -> Result<CrossValidation> {
     let mut folds = Vec::new();
     for (k, held) in trips.iter().enumerate() {
         if held.measured_j.is_none() {
@@ -57,43 +116,13 @@ pub fn leave_one_trip_out(
             .filter(|(i, _)| *i != k)
             .map(|(_, t)| t.clone())
             .collect();
-        let effects: Vec<&'static dyn Effect> = if named.is_empty() {
-            match default_choice(model, &train, settings) {
-                Ok(name) => vec![by_name(&name)?],
-                Err(_) => Vec::new(),
-            }
-        } else {
-            named.to_vec()
-        };
         let nominal = compare(model, std::slice::from_ref(held), 1e9).trips[0].energy_error_pct;
-        let held = match payload {
-            Some(p) if p.mean_kg != 0.0 && matches!(held.mass, TripMass::Nominal(_)) => held
-                .clone()
-                .with_mass(TripMass::Nominal(held.mass.kg() + p.mean_kg)),
-            _ => held.clone(),
-        };
-        let test = std::slice::from_ref(&held);
-        let (fitted, error) = if effects.is_empty() {
-            (
-                Vec::new(),
-                compare(model, test, 1e9).trips[0].energy_error_pct,
-            )
-        } else {
-            let cal = calibrate_trips(
-                model,
-                &effects,
-                &train,
-                test,
-                settings.window_s,
-                own,
-                payload,
-            )?;
-            let e = compare(&cal.calibrated, test, 1e9).trips[0].energy_error_pct;
-            (cal.specs.iter().map(|s| s.name.clone()).collect(), e)
-        };
+        let held = held_as(held);
+        let (effects, fitted) = fit(&train, &held)?.unwrap_or_else(|| (Vec::new(), model.clone()));
+        let error = compare(&fitted, std::slice::from_ref(&held), 1e9).trips[0].energy_error_pct;
         folds.push(HeldOut {
             trip: held.name.clone(),
-            effects: fitted,
+            effects,
             nominal_error_pct: nominal,
             error_pct: error,
         });
@@ -142,5 +171,28 @@ mod tests {
         let cv = cv_of_loads([500.0, 500.0, 3000.0]);
         assert!(cv.folds[2].error_pct.abs() > 5.0, "{cv:?}");
         assert_eq!(cv.folds[2].effects, vec!["aux".to_string()]);
+    }
+
+    /// The loop, left to choose by itself on the other trips, finds the load that every trip
+    /// carries and predicts the held-out trip with it; the model as given misses by the load.
+    /// The trips are noise-free, so the loop's second diagnosis sees residuals at the variance
+    /// floor (this once panicked in the SVD of an overflowed Jacobian).
+    #[test]
+    fn the_loop_fitted_on_the_other_trips_predicts_the_held_out_one() {
+        let Vehicle::SimpleEv(ev) = presets::vehicle("minibus-ev").unwrap() else {
+            unreachable!("minibus-ev is a simple EV")
+        };
+        let model = Model::simple(ev).unwrap();
+        let aux = by_name("aux").unwrap();
+        let trips: Vec<Trip> = (0..4)
+            .map(|k| trip(&model, &[(aux, vec![1500.0])], k as f64))
+            .collect();
+        let cv = explain_leave_one_out(&model, &trips, &DiagnoseSettings::default(), 3).unwrap();
+        assert_eq!(cv.folds.len(), 4);
+        assert!(cv.mean_abs_nominal_pct > 5.0, "{cv:?}");
+        assert!(cv.mean_abs_error_pct < 0.5, "{cv:?}");
+        for f in &cv.folds {
+            assert_eq!(f.effects.first().map(String::as_str), Some("aux"), "{cv:?}");
+        }
     }
 }
