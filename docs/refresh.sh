@@ -143,6 +143,30 @@ section_validation_bmw() {
             run "$e" calibrate --vehicle bmw-i3 --mapping bmw-i3 --telemetry Trip*.csv --effects "$fx" --cv loo --out "cal-$fx.toml"
         done
         run "$e" calibrate --vehicle bmw-i3 --mapping bmw-i3 --telemetry Trip*.csv --cv loo --out cal-default.toml
+        run "$e" explain --vehicle bmw-i3 --mapping bmw-i3 --telemetry Trip*.csv --test 2,4,6,8,10,12,14,16 --out explained-odd.toml
+        run "$e" explain --vehicle bmw-i3 --mapping bmw-i3 --telemetry Trip*.csv --cv loo --out explained.toml
+    )
+    rm -rf "$d"
+}
+
+section_measurement_dev() {
+    say "docs/measurement.md (leave-one-trip-out, repeating the loop, explain): hidden-effects-dev-v2 cases 02 and 08"
+    local D=../shared/data/hidden-effects-dev-v2 d
+    if [[ ! -d "$D/case_08" ]]; then
+        echo "skipped: $D not found (the development cases live outside the repository)"
+        return
+    fi
+    d="$(mktemp -d)"
+    local e="$PWD/$E"
+    (
+        cd "$D"
+        run "$e" calibrate --vehicle case_02/vehicle.json --telemetry case_02/trip_*.csv --cv loo --out "$d/cv.toml"
+        run "$e" calibrate --vehicle case_08/vehicle.json --telemetry case_08/trip_0*.csv --out "$d/step1.toml"
+        run "$e" calibrate --vehicle "$d/step1.toml" --telemetry case_08/trip_0*.csv --out "$d/step2.toml"
+        run "$e" diagnose --vehicle "$d/step2.toml" --telemetry case_08/trip_0*.csv
+        run "$e" explain --vehicle case_08/vehicle.json --telemetry case_08/trip_0*.csv --test 4 --out "$d/explained.toml"
+        run "$e" explain --vehicle case_08/vehicle.json --telemetry case_08/trip_0*.csv --out "$d/explained.toml"
+        run "$e" explain --vehicle case_08/vehicle.json --telemetry case_08/trip_0*.csv --cv loo --out "$d/explained.toml"
     )
     rm -rf "$d"
 }
