@@ -226,6 +226,23 @@ fn split_values(set: &EffectList, x: &[f64]) -> EffectList {
         .collect()
 }
 
+/// The model without the effects it carries that change the modelled energy, and those
+/// effects (refitted with every energy candidate). A carried effect of the voltage channel (a
+/// pack resistance) stays in the model at its value: it changes no modelled energy, so the
+/// energy evidence cannot determine it, and refitted there its zero slope made the joint fit
+/// singular and every candidate "not identifiable".
+fn energy_refit(model: &Model) -> (Model, EffectList) {
+    let (base, own) = model.release_folded();
+    let (energy, voltage): (EffectList, EffectList) = own
+        .into_iter()
+        .partition(|(e, _)| e.channel() == Channel::Energy);
+    match base.with(&voltage) {
+        Ok(with) => (with, energy),
+        // (never on a simple EV) refit them all, as before
+        Err(_) => (base, energy.into_iter().chain(voltage).collect()),
+    }
+}
+
 /// Ranks every registered effect that applies to the model, each fitted together with the
 /// model's own effects (refitted from their values: an effect fitted alone earlier has
 /// absorbed part of what the next one explains), on regime-split windows with a variance
@@ -233,7 +250,7 @@ fn split_values(set: &EffectList, x: &[f64]) -> EffectList {
 pub fn diagnose(model: &Model, trips: &[Trip], settings: &DiagnoseSettings) -> Diagnosis {
     let wins: Vec<Bins> = trips.iter().map(|t| bins(t, settings.window_s)).collect();
     let nom = *model.nominal();
-    let (base, own) = model.release_folded();
+    let (base, own) = energy_refit(model);
     let setting = Setting {
         base: &base,
         own: &own,
@@ -449,6 +466,44 @@ mod tests {
             only_implausible: false,
             values: Vec::new(),
         }
+    }
+
+    /// A pack resistance the vehicle file carries changes no modelled energy: the energy
+    /// candidates are fitted with it held at its value, and stay identifiable.
+    #[test]
+    fn a_carried_voltage_effect_does_not_make_the_energy_fits_singular() {
+        use crate::effects::by_name;
+        use crate::measure::calibrate::tests::trip;
+        use crate::vehicle::{presets, Vehicle};
+        let Vehicle::SimpleEv(ev) = presets::vehicle("minibus-ev").unwrap() else {
+            unreachable!("minibus-ev is a simple EV")
+        };
+        let base = Model::simple(ev).unwrap();
+        let aux = by_name("aux").unwrap();
+        let trips: Vec<Trip> = (0..3)
+            .map(|k| trip(&base, &[(aux, vec![1500.0])], k as f64))
+            .collect();
+        let r = by_name("battery_resistance").unwrap();
+        let carried = base.with(&vec![(r, vec![0.02])]).unwrap();
+        let d = diagnose(&carried, &trips, &DiagnoseSettings::default());
+        assert_eq!(d.top.as_deref(), Some("aux"), "{:?}", d.verdict);
+        let c = d.effects.iter().find(|c| c.name == "aux").unwrap();
+        assert!(
+            c.uncertainty.values().all(|sd| sd.is_finite()),
+            "{:?} {:?}",
+            c.uncertainty,
+            c.warnings
+        );
+        assert!(
+            !c.warnings.iter().any(|w| w.contains("not identifiable")),
+            "{:?}",
+            c.warnings
+        );
+        assert!(
+            (c.parameters["extra_w"] - 1500.0).abs() < 15.0,
+            "{:?}",
+            c.parameters
+        );
     }
 
     fn names(out: &[Candidate]) -> Vec<&str> {
