@@ -144,6 +144,7 @@ section_validation_bmw() {
         done
         run "$e" calibrate --vehicle bmw-i3 --mapping bmw-i3 --telemetry Trip*.csv --cv loo --out cal-default.toml
         run "$e" explain --vehicle bmw-i3 --mapping bmw-i3 --telemetry Trip*.csv --test 2,4,6,8,10,12,14,16 --out explained-odd.toml
+        # the whole loop once per held-out trip: about 35 min on 2 cores
         run "$e" explain --vehicle bmw-i3 --mapping bmw-i3 --telemetry Trip*.csv --cv loo --out explained.toml
     )
     rm -rf "$d"
