@@ -484,7 +484,7 @@ mod tests {
             .map(|k| trip(&base, &[(aux, vec![1500.0])], k as f64))
             .collect();
         let r = by_name("battery_resistance").unwrap();
-        let carried = base.with(&vec![(r, vec![0.02])]).unwrap();
+        let carried = base.with(&[(r, vec![0.02])]).unwrap();
         let d = diagnose(&carried, &trips, &DiagnoseSettings::default());
         assert_eq!(d.top.as_deref(), Some("aux"), "{:?}", d.verdict);
         let c = d.effects.iter().find(|c| c.name == "aux").unwrap();
