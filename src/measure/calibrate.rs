@@ -463,7 +463,8 @@ pub(crate) mod tests {
     use crate::measure::trip::TripMass;
     use crate::vehicle::{presets, Vehicle};
 
-    fn minibus() -> Model {
+    /// The nominal minibus model of the measurement tests.
+    pub(crate) fn minibus() -> Model {
         match presets::vehicle("minibus-ev").unwrap() {
             Vehicle::SimpleEv(ev) => Model::simple(ev).unwrap(),
             _ => unreachable!("minibus-ev is a simple EV"),

@@ -209,7 +209,7 @@ pub fn choose_default(model: &Model, train: &[Trip], settings: &DiagnoseSettings
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::measure::calibrate::tests::trip;
+    use crate::measure::calibrate::tests::{minibus, trip};
     use crate::measure::evidence::{windows, Regime};
     use crate::vehicle::{presets, Vehicle};
 
@@ -252,10 +252,7 @@ mod tests {
     /// scores each trip better in sample than a load fitted without it.
     #[test]
     fn nothing_new_refits_the_carried_effects_out_of_fold() {
-        let Vehicle::SimpleEv(ev) = presets::vehicle("minibus-ev").unwrap() else {
-            unreachable!("minibus-ev is a simple EV")
-        };
-        let base = Model::simple(ev).unwrap();
+        let base = minibus();
         let aux = by_name("aux").unwrap();
         let trips: Vec<Trip> = (0..5)
             .map(|k| trip(&base, &[(aux, vec![1000.0 + 375.0 * k as f64])], k as f64))

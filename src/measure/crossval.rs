@@ -140,15 +140,11 @@ fn each_held_out(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::measure::calibrate::tests::trip;
-    use crate::vehicle::{presets, Vehicle};
+    use crate::measure::calibrate::tests::{minibus, trip};
 
     /// Leave-one-trip-out of an auxiliary load on three noise-free trips, one load per trip.
     fn cv_of_loads(loads_w: [f64; 3]) -> CrossValidation {
-        let Vehicle::SimpleEv(ev) = presets::vehicle("minibus-ev").unwrap() else {
-            unreachable!("minibus-ev is a simple EV")
-        };
-        let model = Model::simple(ev).unwrap();
+        let model = minibus();
         let aux = by_name("aux").unwrap();
         let trips: Vec<Trip> = loads_w
             .iter()
@@ -179,10 +175,7 @@ mod tests {
     /// floor (this once panicked in the SVD of an overflowed Jacobian).
     #[test]
     fn the_loop_fitted_on_the_other_trips_predicts_the_held_out_one() {
-        let Vehicle::SimpleEv(ev) = presets::vehicle("minibus-ev").unwrap() else {
-            unreachable!("minibus-ev is a simple EV")
-        };
-        let model = Model::simple(ev).unwrap();
+        let model = minibus();
         let aux = by_name("aux").unwrap();
         let trips: Vec<Trip> = (0..4)
             .map(|k| trip(&model, &[(aux, vec![1500.0])], k as f64))

@@ -473,12 +473,8 @@ mod tests {
     #[test]
     fn a_carried_voltage_effect_does_not_make_the_energy_fits_singular() {
         use crate::effects::by_name;
-        use crate::measure::calibrate::tests::trip;
-        use crate::vehicle::{presets, Vehicle};
-        let Vehicle::SimpleEv(ev) = presets::vehicle("minibus-ev").unwrap() else {
-            unreachable!("minibus-ev is a simple EV")
-        };
-        let base = Model::simple(ev).unwrap();
+        use crate::measure::calibrate::tests::{minibus, trip};
+        let base = minibus();
         let aux = by_name("aux").unwrap();
         let trips: Vec<Trip> = (0..3)
             .map(|k| trip(&base, &[(aux, vec![1500.0])], k as f64))
