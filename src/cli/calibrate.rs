@@ -10,7 +10,6 @@ use ecotwin::effects::{self, Effect};
 use ecotwin::io::staged::Staged;
 use ecotwin::measure::calibrate::{calibrate_trips, OwnEffects, TripPayloadPrior};
 use ecotwin::measure::compare::compare_with;
-use ecotwin::measure::diagnose::DiagnoseSettings;
 use ecotwin::measure::model::Model;
 use ecotwin::measure::trip::Trip;
 use ecotwin::vehicle::Vehicle;
@@ -138,6 +137,14 @@ pub(super) fn vehicle_toml(model: &Model, added: &[String]) -> Result<String> {
 }
 
 /// The trips split by `--test` (1-based numbers of held-out trips) into training and test.
+/// `--cv loo` holds out every trip in turn, so it cannot go with `--test`.
+pub(super) fn refuse_cv_with_test(cv: bool, test: &[usize]) -> Result<()> {
+    if cv && !test.is_empty() {
+        bail!("--cv loo holds out every trip in turn: it does not take --test");
+    }
+    Ok(())
+}
+
 pub(super) fn split_trips(trips: &[Trip], held_out: &[usize]) -> Result<(Vec<Trip>, Vec<Trip>)> {
     for &i in held_out {
         if i == 0 || i > trips.len() {
@@ -174,15 +181,10 @@ pub fn run_calibrate(a: &CalibrateArgs, out: &mut dyn Write) -> Result<()> {
     if !a.params.is_empty() {
         bail!("--params names the car's parameters of a forward fit: add --mode forward (backward mode fits --effects)");
     }
-    if a.cv.is_some() && !a.test.is_empty() {
-        bail!("--cv loo holds out every trip in turn: it does not take --test");
-    }
+    refuse_cv_with_test(a.cv.is_some(), &a.test)?;
     let l = load(&a.common)?;
     let (train, test) = split_trips(&l.trips, &a.test)?;
-    let settings = DiagnoseSettings {
-        window_s: a.common.window_s,
-        ..DiagnoseSettings::default()
-    };
+    let settings = a.common.diagnose_settings();
     // the default choice sees the training trips only: a test trip never influences what is fitted
     let choice = a
         .effects

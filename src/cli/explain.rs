@@ -4,15 +4,14 @@
 use std::io::Write;
 use std::path::PathBuf;
 
-use anyhow::{bail, Result};
+use anyhow::Result;
 use clap::Args;
 use ecotwin::io::staged::Staged;
 use ecotwin::measure::crossval::{explain_leave_one_out, CrossValidation};
-use ecotwin::measure::diagnose::DiagnoseSettings;
 use ecotwin::measure::explain::{explain, Explanation};
 use serde::Serialize;
 
-use super::calibrate::{print_cross_validation, split_trips, vehicle_toml};
+use super::calibrate::{print_cross_validation, refuse_cv_with_test, split_trips, vehicle_toml};
 use super::measure::{load, num, print_notes, MeasureArgs};
 
 #[derive(Debug, Args)]
@@ -47,15 +46,10 @@ struct ExplainOut<'a> {
 
 pub fn run_explain(a: &ExplainArgs, out: &mut dyn Write) -> Result<()> {
     super::simulate::check_range("--max-steps", a.max_steps as f64, 1.0, 10.0)?;
-    if a.cv.is_some() && !a.test.is_empty() {
-        bail!("--cv loo holds out every trip in turn: it does not take --test");
-    }
+    refuse_cv_with_test(a.cv.is_some(), &a.test)?;
     let l = load(&a.common)?;
     let (train, test) = split_trips(&l.trips, &a.test)?;
-    let settings = DiagnoseSettings {
-        window_s: a.common.window_s,
-        ..DiagnoseSettings::default()
-    };
+    let settings = a.common.diagnose_settings();
     let e = explain(&l.model, &train, &test, &settings, a.max_steps)?;
     let cv = match a.cv {
         Some(_) => Some(explain_leave_one_out(

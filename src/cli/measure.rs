@@ -60,6 +60,16 @@ pub struct MeasureArgs {
     pub laps: super::laps::LapArgs,
 }
 
+impl MeasureArgs {
+    /// The diagnosis settings of these arguments (the window; the rest at their defaults).
+    pub fn diagnose_settings(&self) -> DiagnoseSettings {
+        DiagnoseSettings {
+            window_s: self.window_s,
+            ..DiagnoseSettings::default()
+        }
+    }
+}
+
 pub(super) fn load_mapping(a: &MeasureArgs) -> Result<Option<Mapping>> {
     Ok(match &a.mapping {
         None => None,
@@ -333,10 +343,7 @@ struct DiagnoseOut<'a> {
 
 pub fn run_diagnose(a: &MeasureArgs, out: &mut dyn Write) -> Result<()> {
     let l = load(a)?;
-    let settings = DiagnoseSettings {
-        window_s: a.window_s,
-        ..DiagnoseSettings::default()
-    };
+    let settings = a.diagnose_settings();
     let d = diagnose(&l.model, &l.trips, &settings);
     let o = DiagnoseOut {
         diagnosis: &d,
