@@ -25,8 +25,9 @@
 //! challenger's e_CV is lower by at least the practical size of the diagnosis
 //! ([`DiagnoseSettings::min_energy_change`], 1 % of the trip energy, so 1 percentage
 //! point): the inner folds are few and a small difference is noise. The challengers are the
-//! [`MAX_CHALLENGERS`] energy candidates of largest ΔBIC above [`DiagnoseSettings::min_delta_bic`]
-//! whose fit is physically plausible. Only the training trips are seen: the held-out trips of
+//! energy candidates with ΔBIC above [`DiagnoseSettings::min_delta_bic`] whose fit is
+//! physically plausible, at most [`MAX_CHALLENGERS`] of them, those of least in-sample mean
+//! |trip energy error| first (the quantity scored, before it is scored out of fold). Only the training trips are seen: the held-out trips of
 //! `calibrate --test` or `--cv loo` never influence the choice.
 
 use rayon::prelude::*;
@@ -35,7 +36,7 @@ use serde::Serialize;
 use crate::effects::{by_name, Channel, Effect};
 use crate::measure::calibrate::{calibrate_with, OwnEffects};
 use crate::measure::compare::compare;
-use crate::measure::diagnose::{diagnose, DiagnoseSettings};
+use crate::measure::diagnose::{diagnose, DiagnoseSettings, Diagnosis};
 use crate::measure::model::Model;
 use crate::measure::trip::Trip;
 
@@ -113,21 +114,40 @@ fn inner_cv_error(
     (!all.is_empty()).then(|| all.iter().sum::<f64>() / all.len() as f64)
 }
 
-/// The effect `calibrate` fits when none is named (see the module documentation). Only
-/// training trips may be passed.
-pub fn choose_default(model: &Model, train: &[Trip], settings: &DiagnoseSettings) -> DefaultChoice {
-    let d = diagnose(model, train, settings);
+/// The energy candidates that challenge the diagnosis' pick: those that earn their
+/// parameters in the windows (ΔBIC above [`DiagnoseSettings::min_delta_bic`]) with a
+/// physically plausible fit, the [`MAX_CHALLENGERS`] of least in-sample mean |trip energy
+/// error| first. The windows' ΔBIC admits a candidate; the trip error, the quantity the
+/// inner cross-validation then scores out of fold, orders them, since the elevation noise
+/// of the windows can put an effect that halves the trip error below three that do not.
+fn challengers(
+    d: &Diagnosis,
+    model: &Model,
+    settings: &DiagnoseSettings,
+) -> Vec<&'static dyn Effect> {
     let nom = model.nominal();
-    let challengers: Vec<&'static dyn Effect> = d
+    let mut admitted: Vec<(&'static dyn Effect, f64)> = d
         .effects
         .iter()
         .filter(|c| c.channel == Channel::Energy && Some(&c.name) != d.top.as_ref())
         .filter(|c| c.delta_bic > settings.min_delta_bic)
         .filter_map(|c| by_name(&c.name).ok().map(|e| (e, c)))
         .filter(|(e, c)| e.implausible(&c.values, nom).is_empty())
+        .map(|(e, c)| (e, c.mean_abs_trip_error_pct))
+        .collect();
+    admitted.sort_by(|a, b| a.1.total_cmp(&b.1));
+    admitted
+        .into_iter()
         .take(MAX_CHALLENGERS)
         .map(|(e, _)| e)
-        .collect();
+        .collect()
+}
+
+/// The effect `calibrate` fits when none is named (see the module documentation). Only
+/// training trips may be passed.
+pub fn choose_default(model: &Model, train: &[Trip], settings: &DiagnoseSettings) -> DefaultChoice {
+    let d = diagnose(model, train, settings);
+    let challengers = challengers(&d, model, settings);
     let scored: Vec<Trip> = train
         .iter()
         .filter(|t| t.measured_j.is_some())
@@ -210,6 +230,7 @@ pub fn choose_default(model: &Model, train: &[Trip], settings: &DiagnoseSettings
 mod tests {
     use super::*;
     use crate::measure::calibrate::tests::{minibus, trip};
+    use crate::measure::diagnose::Candidate;
     use crate::measure::evidence::{windows, Regime};
     use crate::vehicle::{presets, Vehicle};
 
@@ -302,5 +323,53 @@ mod tests {
         };
         assert!(cv("aux") + 1.0 <= cv("battery_resistance"), "{c:?}");
         assert!(c.reason.contains("cross-validation"), "{}", c.reason);
+    }
+
+    /// A diagnosis candidate of the energy channel with the given ΔBIC and in-sample mean
+    /// |trip energy error|, fitted at the effect's starting values (plausible).
+    fn candidate(name: &str, delta_bic: f64, trip_error_pct: f64) -> Candidate {
+        let e = by_name(name).unwrap();
+        Candidate {
+            name: name.into(),
+            channel: e.channel(),
+            explained_fraction: 0.1,
+            significant: false,
+            delta_bic,
+            parameters: Default::default(),
+            uncertainty: Default::default(),
+            explanation: String::new(),
+            mean_abs_trip_error_pct: trip_error_pct,
+            warnings: Vec::new(),
+            only_implausible: false,
+            values: e.params().iter().map(|p| p.initial).collect(),
+        }
+    }
+
+    /// The challengers are ordered by the quantity the inner cross-validation scores, the
+    /// trip error, not by the windows' ΔBIC: the fifth candidate by ΔBIC, which predicts the
+    /// trips best, is weighed; a candidate below the ΔBIC threshold is not, however small
+    /// its trip error; nor is the diagnosis' own pick.
+    #[test]
+    fn challengers_are_the_candidates_of_least_trip_error_that_earn_their_parameters() {
+        let d = Diagnosis {
+            effects: vec![
+                candidate("battery_resistance", 80.0, 6.3),
+                candidate("aux", 53.0, 5.9),
+                candidate("regen_decel", 37.0, 7.1),
+                candidate("heater", 36.0, 6.9),
+                candidate("payload", 33.0, 6.4),
+                candidate("ambient_road_load", 24.0, 4.5),
+                candidate("crr_speed", 5.0, 3.0),
+            ],
+            top: Some("battery_resistance".into()),
+            verdict: String::new(),
+            windows: 100,
+            baseline_mean_abs_trip_error_pct: 6.3,
+        };
+        let names: Vec<&str> = challengers(&d, &minibus(), &DiagnoseSettings::default())
+            .iter()
+            .map(|e| e.name())
+            .collect();
+        assert_eq!(names, ["ambient_road_load", "aux", "payload"]);
     }
 }
