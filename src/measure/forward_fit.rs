@@ -59,10 +59,14 @@ pub enum ForwardParam {
     /// Scale s on every motor, gear and controller loss (the `drivetrain_loss` effect's
     /// absorption into the car, src/effects/drivetrain_loss.rs).
     DrivetrainLossScale,
+    /// Cornering compliance c = 1/C_α [rad/N] of the tyres' drag c·F_y² in curves (written
+    /// as `body.cornering_stiffness_n_per_rad` = 1/c; c = 0 is no cornering drag). Fitted
+    /// as the compliance, in which the drag is linear, rather than the stiffness.
+    CorneringDragPerN,
 }
 
 /// The parameters a user can name, in the order of this list.
-pub const ALL: [ForwardParam; 8] = [
+pub const ALL: [ForwardParam; 9] = [
     ForwardParam::MassKg,
     ForwardParam::TorqueConstantNmPerA,
     ForwardParam::GearRatio,
@@ -71,6 +75,7 @@ pub const ALL: [ForwardParam; 8] = [
     ForwardParam::Crr,
     ForwardParam::CdaM2,
     ForwardParam::DrivetrainLossScale,
+    ForwardParam::CorneringDragPerN,
 ];
 
 /// The default set: what a team is most often wrong about and what one session with
@@ -94,6 +99,7 @@ impl ForwardParam {
             ForwardParam::Crr => "crr",
             ForwardParam::CdaM2 => "cda_m2",
             ForwardParam::DrivetrainLossScale => "drivetrain_loss_scale",
+            ForwardParam::CorneringDragPerN => "cornering_drag_per_n",
         }
     }
 
@@ -120,6 +126,7 @@ impl ForwardParam {
             ForwardParam::Crr => car.body.crr,
             ForwardParam::CdaM2 => car.body.cda_m2,
             ForwardParam::DrivetrainLossScale => 1.0,
+            ForwardParam::CorneringDragPerN => compliance(car.body.cornering_stiffness_n_per_rad),
         }
     }
 
@@ -127,7 +134,8 @@ impl ForwardParam {
     /// driver; a motor constant and a gear within a factor of 5 of the file's; a current limit
     /// above the no-load current; the duty of a real chopper; C_rr from the lab value of
     /// eco-marathon tyres to a car tyre on gravel; C_d·A from a streamliner to an upright
-    /// bicycle).
+    /// bicycle; a cornering compliance from none to a stiffness of 1 000 N/rad, under a
+    /// tenth of a car tyre's, the `cornering` effect's range).
     pub fn bounds(self, car: &SemCarParams) -> (f64, f64) {
         let v0 = self.value(car);
         match self {
@@ -138,16 +146,18 @@ impl ForwardParam {
             ForwardParam::Crr => (5e-4, 0.03),
             ForwardParam::CdaM2 => (0.02, 1.0),
             ForwardParam::DrivetrainLossScale => (0.2, 5.0),
+            ForwardParam::CorneringDragPerN => (0.0, 1e-3),
         }
     }
 
-    /// The solver's scale (θ/scale is of order one): the file's value.
+    /// The solver's scale (θ/scale is of order one): the file's value, or for a compliance
+    /// the file has none of, that of a 10 000 N/rad car (the preset has 9 000).
     fn scale(self, car: &SemCarParams) -> f64 {
         let v = self.value(car).abs();
-        if v > 0.0 {
-            v
-        } else {
-            1.0
+        match self {
+            _ if v > 0.0 => v,
+            ForwardParam::CorneringDragPerN => 1e-4,
+            _ => 1.0,
         }
     }
 }
@@ -168,6 +178,9 @@ fn apply(base: &SemCarParams, params: &[ForwardParam], x: &[f64]) -> SemCarParam
             ForwardParam::Crr => car.body.crr = v,
             ForwardParam::CdaM2 => car.body.cda_m2 = v,
             ForwardParam::DrivetrainLossScale => loss_scale = Some(v),
+            ForwardParam::CorneringDragPerN => {
+                car.body.cornering_stiffness_n_per_rad = if v > 0.0 { 1.0 / v } else { 0.0 }
+            }
         }
     }
     car.motor.torque_constant_nm_per_a *= gear_scale;
@@ -176,6 +189,15 @@ fn apply(base: &SemCarParams, params: &[ForwardParam], x: &[f64]) -> SemCarParam
         absorb_loss_scale(&mut car, s);
     }
     car
+}
+
+/// The cornering compliance 1/C_α [rad/N] of a stiffness C_α (0: no cornering drag).
+fn compliance(stiffness_n_per_rad: f64) -> f64 {
+    if stiffness_n_per_rad > 0.0 {
+        1.0 / stiffness_n_per_rad
+    } else {
+        0.0
+    }
 }
 
 /// The loss scale as the `drivetrain_loss` effect writes it into a SEM car (one definition).

@@ -49,8 +49,15 @@ fn gauss(rng: &mut ChaCha8Rng, sd: f64) -> f64 {
     sd * (-2.0 * u1.ln()).sqrt() * (2.0 * std::f64::consts::PI * u2).cos()
 }
 
-/// The true car's run, logged at the program's rows with noise (no voltage logged).
+/// The true car's run on a flat straight, logged at the program's rows with noise (no
+/// voltage logged).
 fn noisy_log(car: &SemCarParams, seed: u64) -> Telemetry {
+    noisy_log_on(car, seed, &Track::flat("flat", 5000.0))
+}
+
+/// The true car's run on `track`, logged at the program's rows with noise (no voltage
+/// logged); with the track's positions (as latitude and longitude) when it has them.
+fn noisy_log_on(car: &SemCarParams, seed: u64, track: &Track) -> Telemetry {
     let (t, h) = throttle_program();
     let vehicle = Vehicle::SemCar(Box::new(SemCar::new(car.clone(), "true car").unwrap()));
     let strategy = Strategy {
@@ -64,7 +71,7 @@ fn noisy_log(car: &SemCarParams, seed: u64) -> Telemetry {
         max_time_s: Some(*t.last().unwrap()),
         ..SimOptions::default()
     };
-    let (_, trace) = simulate(&vehicle, &Track::flat("flat", 5000.0), &strategy, &opts).unwrap();
+    let (_, trace) = simulate(&vehicle, track, &strategy, &opts).unwrap();
     let tt: Vec<f64> = trace.rows.iter().map(|r| r.time_s).collect();
     let at = |f: &dyn Fn(&crate::sim::TraceRow) -> f64| -> Vec<f64> {
         let y: Vec<f64> = trace.rows.iter().map(f).collect();
@@ -72,6 +79,7 @@ fn noisy_log(car: &SemCarParams, seed: u64) -> Telemetry {
             .map(|&x| crate::track::interp_clamped(&tt, &y, x))
             .collect()
     };
+    let s_m = at(&|r| r.distance_m);
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let v: Vec<f64> = at(&|r| r.speed_mps)
         .into_iter()
@@ -81,11 +89,34 @@ fn noisy_log(car: &SemCarParams, seed: u64) -> Telemetry {
         .into_iter()
         .map(|i| i + gauss(&mut rng, NOISE_CURRENT_A))
         .collect();
-    Telemetry::new("test-day", t, v)
+    let tel = Telemetry::new("test-day", t, v)
         .unwrap()
         .with_channel(Channel::Throttle, h)
         .unwrap()
         .with_channel(Channel::BatteryCurrentA, i)
+        .unwrap();
+    let Some((x, y)) = track.raw_xy_m() else {
+        return tel;
+    };
+    // positions at the true distance, as on a local tangent plane at 52° N
+    let raw_s = &track.raw_distance_m;
+    let (r_earth, cos_lat0) = (6_378_137.0, 52f64.to_radians().cos());
+    let (lat, lon): (Vec<f64>, Vec<f64>) = s_m
+        .iter()
+        .map(|&s| {
+            let (xe, yn) = (
+                crate::track::interp_clamped(raw_s, x, s),
+                crate::track::interp_clamped(raw_s, y, s),
+            );
+            (
+                52.0 + (yn / r_earth).to_degrees(),
+                (xe / (r_earth * cos_lat0)).to_degrees(),
+            )
+        })
+        .unzip();
+    tel.with_channel(Channel::LatDeg, lat)
+        .unwrap()
+        .with_channel(Channel::LonDeg, lon)
         .unwrap()
 }
 
@@ -242,4 +273,38 @@ fn huber_psi_squared_is_twice_the_huber_loss() {
         };
         assert!((huber(z, HUBER_C).powi(2) - 2.0 * rho).abs() < 1e-12, "{z}");
     }
+}
+
+/// The cornering compliance 1/C_α is recovered from a log on the flat oval (40 m bends)
+/// with positions: the true car's tyres have 4 000 N/rad, the preset's 9 000. The stiffness
+/// written is the fitted compliance's inverse.
+#[test]
+fn recovers_the_cornering_stiffness_from_a_log_with_positions() {
+    let mut truth = true_car();
+    truth.body.cornering_stiffness_n_per_rad = 4000.0;
+    let tel = noisy_log_on(&truth, 11, &presets::track("flat-oval").unwrap());
+    let params = [
+        ForwardParam::MassKg,
+        ForwardParam::TorqueConstantNmPerA,
+        ForwardParam::Crr,
+        ForwardParam::CorneringDragPerN,
+    ];
+    let fit = fit_of(&params, &tel);
+    let c = fit
+        .params
+        .iter()
+        .find(|f| f.name == "cornering_drag_per_n")
+        .unwrap();
+    let want = 1.0 / 4000.0;
+    assert!(c.written, "{:?}\n{:?}", c.reason, fit.warnings);
+    assert!(
+        (c.value - want).abs() <= 3.0 * c.sd && c.sd < 0.15 * want,
+        "c = {} ± {} against the true {want}",
+        c.value,
+        c.sd
+    );
+    // the preset's 1/9000 was off by more than 3 sd
+    assert!((c.initial - want).abs() > 3.0 * c.sd);
+    let written = fit.car.body.cornering_stiffness_n_per_rad;
+    assert!((written * c.value - 1.0).abs() < 1e-9, "{written}");
 }
