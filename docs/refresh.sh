@@ -120,6 +120,7 @@ section_validation_rakata() {
     run "$E" optimize --vehicle "$d/cal.toml" --out "$d/opt"
     run "$E" calibrate --mode forward --vehicle sem-uc --mapping rakata-sem --telemetry "$D/datalog22nov.csv" --params mass_kg,torque_constant_nm_per_a,max_current_a,crr,cda_m2,duty_max --out "$d/cal6.toml"
     run "$E" calibrate --mode forward --vehicle sem-uc --mapping rakata-sem --telemetry "$D/datalog22nov.csv" --params mass_kg,torque_constant_nm_per_a,gear_ratio,max_current_a --out "$d/cal-gear.toml"
+    run "$E" calibrate --mode forward --vehicle sem-uc --mapping rakata-sem --telemetry "$D/datalog22nov.csv" --params mass_kg,torque_constant_nm_per_a,max_current_a,crr,cornering_drag_per_n --out "$d/cal-corner.toml"
     run "$E" calibrate --mode forward --vehicle sem-uc --mapping rakata-sem --telemetry "$D/datalog22nov.csv" --loss huber --out "$d/cal-huber.toml"
     rm -rf "$d"
 }
