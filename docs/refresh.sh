@@ -145,6 +145,9 @@ section_validation_bmw() {
         done
         run "$e" calibrate --vehicle bmw-i3 --mapping bmw-i3 --telemetry Trip*.csv --cv loo --out cal-default.toml
         run "$e" explain --vehicle bmw-i3 --mapping bmw-i3 --telemetry Trip*.csv --test 2,4,6,8,10,12,14,16 --out explained-odd.toml
+        # the loop's second step on all 16: its default choice (first line) and the inner cross-validation
+        run "$e" explain --vehicle bmw-i3 --mapping bmw-i3 --telemetry Trip*.csv --max-steps 1 --out step1.toml
+        run "$e" calibrate --vehicle step1.toml --mapping bmw-i3 --telemetry Trip*.csv --out step2.toml
         # the whole loop once per held-out trip: about 35 min on 2 cores
         run "$e" explain --vehicle bmw-i3 --mapping bmw-i3 --telemetry Trip*.csv --cv loo --out explained.toml
     )
@@ -170,6 +173,22 @@ section_measurement_dev() {
         run "$e" explain --vehicle case_08/vehicle.json --telemetry case_08/trip_0*.csv --out "$d/explained.toml"
         run "$e" explain --vehicle case_08/vehicle.json --telemetry case_08/trip_0*.csv --cv loo --out "$d/explained.toml"
     )
+    rm -rf "$d"
+}
+
+section_validation_generator() {
+    say "docs/validation.md (independent generator): seeds 6 and 7 scored, and the cornering fits against the energy window (about 40 min)"
+    local d c w
+    d="$(mktemp -d)"
+    for seed in 6 7; do
+        run python3 tools/hidden-gen/generate.py --cases 120 --seed "$seed" --out "$d/gen$seed" --two-effect-fraction 0.2 --trips 4 | tail -3
+        run bash scripts/score-hidden-effects.sh "$d/gen$seed" "$E" | tail -16
+    done
+    for c in gen7/case_012 gen6/case_021 gen7/case_002; do
+        for w in 60 300 3600; do
+            run "$E" calibrate --vehicle "$d/$c/vehicle.json" --telemetry "$d/$c"/trip_0*.csv --effects cornering --window-s "$w" --out "$d/x.toml" | grep drag_per_n
+        done
+    done
     rm -rf "$d"
 }
 
