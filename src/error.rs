@@ -52,6 +52,12 @@ pub enum Error {
         name: String,
         known: String,
     },
+    /// An unknown name of something that is not a preset (an effect, a fit parameter).
+    UnknownName {
+        kind: String,
+        name: String,
+        known: String,
+    },
     /// An input-derived size (grid points, steps, samples) is above its documented limit.
     TooLarge {
         /// What the size belongs to (a file, a setting).
@@ -113,6 +119,9 @@ impl fmt::Display for Error {
             Error::InvalidTable { context, message } => write!(f, "{context}: {message}"),
             Error::UnknownPreset { kind, name, known } => {
                 write!(f, "unknown {kind} preset `{name}` (known: {known})")
+            }
+            Error::UnknownName { kind, name, known } => {
+                write!(f, "unknown {kind} `{name}` (known: {known})")
             }
             Error::TooLarge {
                 context,

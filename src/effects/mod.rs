@@ -412,7 +412,7 @@ pub fn by_name(name: &str) -> Result<&'static dyn Effect> {
         .iter()
         .copied()
         .find(|e| e.name() == name)
-        .ok_or_else(|| Error::UnknownPreset {
+        .ok_or_else(|| Error::UnknownName {
             kind: "effect".into(),
             name: name.into(),
             known: REGISTRY

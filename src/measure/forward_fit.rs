@@ -108,7 +108,7 @@ impl ForwardParam {
         ALL.iter()
             .copied()
             .find(|p| p.name() == name)
-            .ok_or_else(|| Error::UnknownPreset {
+            .ok_or_else(|| Error::UnknownName {
                 kind: "forward-fit parameter".into(),
                 name: name.into(),
                 known: ALL.map(|p| p.name()).join(", "),

@@ -1299,7 +1299,7 @@ mod tests {
             .to_string();
         assert!(e.contains("unknown parameter `speed`"), "{e}");
         let e = default_effect("gremlins", &ev).unwrap_err().to_string();
-        assert!(e.starts_with("unknown effect preset `gremlins`"), "{e}");
+        assert!(e.starts_with("unknown effect `gremlins`"), "{e}");
         let e = effect_with_params("aux", &BTreeMap::from([("extra_w".to_string(), 1e9)]), &ev)
             .unwrap_err()
             .to_string();
