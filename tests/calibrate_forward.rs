@@ -73,24 +73,25 @@ fn test_day(dir: &Path) {
 }
 
 /// `calibrate --mode forward` of `sem-uc` on the trace, fitting `params`, as JSON.
+/// `calibrate --mode forward` of `sem-uc` on the trace, writing `cal.toml`; `extra` follows.
+fn forward_args<'a>(extra: &[&'a str]) -> Vec<&'a str> {
+    let mut a = vec![
+        "calibrate",
+        "--mode",
+        "forward",
+        "--vehicle",
+        "sem-uc",
+        "--telemetry",
+        "trace.csv",
+        "--out",
+        "cal.toml",
+    ];
+    a.extend_from_slice(extra);
+    a
+}
+
 fn fit_json(d: &Path, params: &str) -> Value {
-    ok_json(
-        d,
-        &[
-            "calibrate",
-            "--mode",
-            "forward",
-            "--vehicle",
-            "sem-uc",
-            "--telemetry",
-            "trace.csv",
-            "--params",
-            params,
-            "--out",
-            "cal.toml",
-            "--json",
-        ],
-    )
+    ok_json(d, &forward_args(&["--params", params, "--json"]))
 }
 
 fn param<'a>(fit: &'a Value, name: &str) -> &'a Value {
@@ -167,6 +168,41 @@ fn the_current_limit_the_trace_never_reaches_is_not_written() {
         let text = std::fs::read_to_string(d.join("cal.toml")).unwrap();
         assert!(text.contains("max_current_a = 25.0"), "{text}");
     }
+}
+
+/// `--plot DIR` draws each piece: the logged speed and current with those of the car as
+/// given and of the fitted car, as SVG and PNG, and names the figure in the text output.
+#[test]
+fn plot_draws_the_log_against_both_cars() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    test_day(d);
+    let o = ecotwin(d, &forward_args(&["--plot", "figs"]));
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        stdout.contains("figure: figs/forward-trace-1.png"),
+        "{stdout}"
+    );
+    let svg = std::fs::read_to_string(d.join("figs/forward-trace-1.svg")).unwrap();
+    for text in [
+        "Speed",
+        "Battery current",
+        "log",
+        "car as given",
+        "fitted car",
+    ] {
+        assert!(svg.contains(text), "{text} missing from the figure");
+    }
+    let png = std::fs::read(d.join("figs/forward-trace-1.png")).unwrap();
+    assert!(
+        png.starts_with(b"\x89PNG") && png.len() > 10_000,
+        "{}",
+        png.len()
+    );
+    assert!(d.join("cal.toml").exists());
+    // the run record that `ecotwin report figs` reads
+    assert!(d.join("figs/run.json").exists() && d.join("figs/summary.json").exists());
 }
 
 #[test]

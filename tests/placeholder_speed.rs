@@ -172,10 +172,11 @@ fn forward_compare_says_it_leaves_out_the_files_effects() {
     );
 }
 
-/// Forward mode draws no figures: `--plot` is refused with one sentence, and nothing is
-/// written (it used to write a figure directory without figures).
+/// Forward mode draws each piece with `--plot`: the logged speed and current against the
+/// model's, as SVG and PNG, beside the run record that `ecotwin report` reads (it used to
+/// refuse `--plot`, and before that wrote a figure directory without figures).
 #[test]
-fn forward_compare_refuses_plot_and_writes_nothing() {
+fn forward_compare_plots_each_piece() {
     let dir = tempfile::tempdir().unwrap();
     let log = dir.path().join("datalog.csv");
     std::fs::write(&log, rakata_log()).unwrap();
@@ -187,10 +188,16 @@ fn forward_compare_refuses_plot_and_writes_nothing() {
         .output()
         .unwrap();
     let err = String::from_utf8_lossy(&out.stderr);
-    assert!(!out.status.success());
+    assert!(out.status.success(), "{err}");
+    let text = String::from_utf8_lossy(&out.stdout);
     assert!(
-        err.contains("forward mode (a sem_car vehicle) draws no figures yet"),
-        "{err}"
+        text.contains("figure: ") && text.contains("forward-datalog-1.png"),
+        "{text}"
     );
-    assert!(!figs.exists());
+    let svg = std::fs::read_to_string(figs.join("forward-datalog-1.svg")).unwrap();
+    for label in ["Speed", "Battery current", "log", "model"] {
+        assert!(svg.contains(label), "{label} missing from the figure");
+    }
+    assert!(figs.join("forward-datalog-1.png").exists());
+    assert!(figs.join("run.json").exists() && figs.join("summary.json").exists());
 }

@@ -57,11 +57,6 @@ fn refuse_backward_flags(a: &CalibrateArgs) -> Result<()> {
             "is backward mode's; forward mode fits one mass (--params mass_kg)",
         ),
         (
-            a.common.plot.is_some(),
-            "--plot",
-            "draws no figures in forward mode yet",
-        ),
-        (
             a.common.trip_table.is_some(),
             "--trip-table",
             "is backward mode's; forward mode fits one mass (--params mass_kg)",
@@ -162,7 +157,17 @@ pub fn run(a: &CalibrateArgs, out: &mut dyn Write) -> Result<()> {
     let json = super::json("forward calibration", &o)?;
     let mut files = Staged::new();
     files.write(&a.out, text.as_bytes())?;
+    let figures = match &a.common.plot {
+        Some(dir) => super::measure_plots::forward_piece_plots(
+            &logs,
+            &[("car as given", &car), ("fitted car", &fitted)],
+            dir,
+            &mut files,
+        )?,
+        None => Vec::new(),
+    };
     files.commit()?;
+    super::report::record_measure(&a.common, "calibrate", &o, &[&a.out])?;
     if a.common.json {
         writeln!(out, "{json}")?;
         return Ok(());
@@ -170,6 +175,9 @@ pub fn run(a: &CalibrateArgs, out: &mut dyn Write) -> Result<()> {
     print_fit(&fit, &car.params.name, out)?;
     print_pieces(&before, &after, out)?;
     super::measure::print_issues(&issues, out)?;
+    for f in &figures {
+        writeln!(out, "figure: {}", f.display())?;
+    }
     writeln!(out, "calibrated vehicle: {}", a.out.display())?;
     Ok(())
 }

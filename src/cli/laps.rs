@@ -209,6 +209,7 @@ pub fn run_forward_compare(
     let mut rows = Vec::new();
     let mut issues = Vec::new();
     let mut splits = Vec::new();
+    let mut logs = Vec::new();
     for path in &a.telemetry {
         let (tel, report) = Telemetry::from_csv(path, mapping.as_ref())?;
         for i in &report.issues {
@@ -225,6 +226,7 @@ pub fn run_forward_compare(
             &scoring,
         )?);
         splits.push(s);
+        logs.push(tel);
     }
     // effects the car file lists besides its own parameters (e.g. an idle draw fitted by
     // calibrate) are applied by diagnose and calibrate, not by the forward simulation: say so
@@ -266,9 +268,18 @@ pub fn run_forward_compare(
         "mode": "forward", "trips": rows, "overall": overall, "laps": laps,
         "data_issues": issues, "scoring": scoring,
     });
+    let json = super::json("forward comparison", &o)?;
+    let mut files = ecotwin::io::staged::Staged::new();
+    let figures = match &a.plot {
+        Some(dir) => {
+            super::measure_plots::forward_piece_plots(&logs, &[("model", car)], dir, &mut files)?
+        }
+        None => Vec::new(),
+    };
+    files.commit()?;
     super::report::record_measure(a, "compare", &o, &[])?;
     if a.json {
-        writeln!(out, "{}", super::json("forward comparison", &o)?)?;
+        writeln!(out, "{json}")?;
         return Ok(());
     }
     writeln!(
@@ -311,7 +322,11 @@ pub fn run_forward_compare(
         )?,
     }
     print_laps(&splits, &lap_rows, &laps.summary, out)?;
-    super::measure::print_issues(&issues, out)
+    super::measure::print_issues(&issues, out)?;
+    for f in &figures {
+        writeln!(out, "figure: {}", f.display())?;
+    }
+    Ok(())
 }
 
 /// The laps before and after a calibration, for `calibrate`.

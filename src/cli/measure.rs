@@ -3,7 +3,7 @@
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
-use anyhow::{bail, Result};
+use anyhow::Result;
 use clap::Args;
 use ecotwin::io::staged::Staged;
 use ecotwin::measure::campaign::{read_campaign, CampaignSettings};
@@ -179,15 +179,6 @@ struct LapsOut<'a> {
 
 pub fn run_compare(a: &MeasureArgs, out: &mut dyn Write) -> Result<()> {
     if let Vehicle::SemCar(car) = super::load_vehicle(&a.vehicle)? {
-        // forward mode draws no figures yet: say so rather than write a directory without them
-        if let Some(dir) = &a.plot {
-            bail!(
-                "--plot {}: `compare` in forward mode (a sem_car vehicle) draws no figures yet; \
-                 run without --plot (the tables are in the text and --json), or use \
-                 `diagnose`/`calibrate --plot`, which judge the SEM car in backward mode",
-                dir.display()
-            );
-        }
         return super::laps::run_forward_compare(a, &car, out);
     }
     let l = load(a)?;

@@ -95,3 +95,44 @@ pub(super) fn compare_plots(
     }
     Ok(written)
 }
+
+/// `--plot DIR`: for each piece of each log, the logged speed and current against those of
+/// `cars` driven by the logged throttle (`forward-<log>-<piece>.png/.svg`).
+pub(super) fn forward_piece_plots(
+    logs: &[ecotwin::measure::telemetry::Telemetry],
+    cars: &[(&str, &ecotwin::vehicle::SemCar)],
+    dir: &Path,
+    files: &mut Staged,
+) -> Result<Vec<PathBuf>> {
+    let mut written = Vec::new();
+    for tel in logs {
+        let pieces = ecotwin::measure::forward::prepare_pieces(tel)?;
+        for (k, piece) in pieces.iter().enumerate() {
+            let rows = piece.rows.clone();
+            let current = |c: &Option<Vec<f64>>| c.as_ref().map(|c| c[rows.clone()].to_vec());
+            let mut runs = vec![(
+                "log".to_string(),
+                tel.speed_mps[rows.clone()].to_vec(),
+                current(&tel.battery_current_a),
+            )];
+            for (label, car) in cars {
+                let run = piece.simulate(car)?;
+                runs.push((
+                    label.to_string(),
+                    run.speed_mps,
+                    Some(run.battery_current_a),
+                ));
+            }
+            let title = format!(
+                "{}: the logged throttle driving each car (piece {} of {})",
+                tel.name,
+                k + 1,
+                pieces.len()
+            );
+            let figure = ecotwin::plot::forward_fit(&piece.time_s, &runs, &title)?;
+            let stem = format!("forward-{}-{}", tel.name, k + 1);
+            written.push(save(files, &figure, dir, &stem)?);
+        }
+    }
+    Ok(written)
+}

@@ -329,3 +329,83 @@ pub fn lap_comparison(runs: &[LapRun], title: &str) -> Result<Figure> {
     figure.validate()?;
     Ok(figure)
 }
+
+/// A forward run of one log piece: its label, and its speed [m/s] and battery current [A] at
+/// the log's times (`None`: no current).
+pub type ForwardRun = (String, Vec<f64>, Option<Vec<f64>>);
+
+/// The logged throttle's runs against the log, two panels against time: speed, and battery
+/// current. The first run is the log (drawn in the measured colour); the others are cars
+/// driven by the logged throttle (the car as given, the fitted car), dashed in turn. Every
+/// run must have one value per time.
+pub fn forward_fit(time_s: &[f64], runs: &[ForwardRun], title: &str) -> Result<Figure> {
+    if runs.is_empty() {
+        return Err(Error::InvalidTable {
+            context: format!("plot `{title}`"),
+            message: "no run to draw".into(),
+        });
+    }
+    for (label, v, i) in runs {
+        for (name, s) in [("speed_mps", Some(v)), ("battery_current_a", i.as_ref())] {
+            if let Some(s) = s.filter(|s| s.len() != time_s.len()) {
+                return Err(length_error(
+                    title,
+                    &format!("{label}: {name}"),
+                    s.len(),
+                    "time_s",
+                    time_s.len(),
+                ));
+            }
+        }
+    }
+    let colour = |k: usize| {
+        if k == 0 {
+            MEASURED
+        } else {
+            PALETTE[k % PALETTE.len()]
+        }
+    };
+    let style = |line: Line, k: usize| {
+        let dash = if k % 2 == 0 {
+            Dash::Solid
+        } else {
+            Dash::Dashed
+        };
+        line.with_colour(colour(k))
+            .with_dash(dash)
+            .with_width_px(1.6)
+    };
+    let speed = runs
+        .iter()
+        .enumerate()
+        .map(|(k, (label, v, _))| style(Line::new(label.as_str(), time_s, v), k))
+        .collect();
+    let current: Vec<Line> = runs
+        .iter()
+        .enumerate()
+        .filter_map(|(k, (label, _, i))| {
+            i.as_ref()
+                .map(|i| style(Line::new(label.as_str(), time_s, i), k))
+        })
+        .collect();
+    let mut figure = Figure::new(title).with_panel(
+        Panel::lines(
+            Axis::new("time", "s"),
+            Axis::new("speed", "m/s").with_zero(),
+            speed,
+        )
+        .with_title("Speed"),
+    );
+    if !current.is_empty() {
+        figure = figure.with_panel(
+            Panel::lines(
+                Axis::new("time", "s"),
+                Axis::new("battery current", "A").with_zero(),
+                current,
+            )
+            .with_title("Battery current"),
+        );
+    }
+    figure.validate()?;
+    Ok(figure)
+}

@@ -53,7 +53,8 @@ use std::path::Path;
 use crate::error::{Error, Result};
 
 pub use builders::{
-    before_after, explain_steps, lap_comparison, measured_vs_model, residual_by_regime, LapRun,
+    before_after, explain_steps, forward_fit, lap_comparison, measured_vs_model,
+    residual_by_regime, ForwardRun, LapRun,
 };
 pub use pareto::{pareto_front, ObjectiveAxis};
 pub use run::run_over_time;
