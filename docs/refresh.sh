@@ -115,7 +115,8 @@ section_validation_rakata() {
         run "$E" compare --vehicle "$d/cal-$fx.toml" --mapping rakata-sem --telemetry "$D/datalog22nov.csv"
     done
     # forward mode: the default parameters, then with the drag area and the duty, then the Huber loss
-    run "$E" calibrate --mode forward --vehicle sem-uc --mapping rakata-sem --telemetry "$D/datalog22nov.csv" --out "$d/cal.toml"
+    run "$E" calibrate --mode forward --vehicle sem-uc --mapping rakata-sem --telemetry "$D/datalog22nov.csv" --out "$d/cal.toml" --plot "$d/fig"
+    cp "$d/fig/forward-datalog22nov-1.png" docs/figures/rakata-forward-fit.png
     run "$E" compare --vehicle "$d/cal.toml" --mapping rakata-sem --telemetry "$D/datalog22nov.csv"
     run "$E" optimize --vehicle "$d/cal.toml" --out "$d/opt"
     run "$E" calibrate --mode forward --vehicle sem-uc --mapping rakata-sem --telemetry "$D/datalog22nov.csv" --params mass_kg,torque_constant_nm_per_a,max_current_a,crr,cda_m2,duty_max --out "$d/cal6.toml"
