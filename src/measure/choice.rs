@@ -27,8 +27,9 @@
 //! point): the inner folds are few and a small difference is noise. The challengers are the
 //! energy candidates with ΔBIC above [`DiagnoseSettings::min_delta_bic`] whose fit is
 //! physically plausible, at most [`MAX_CHALLENGERS`] of them, those of least in-sample mean
-//! |trip energy error| first (the quantity scored, before it is scored out of fold). Only the training trips are seen: the held-out trips of
-//! `calibrate --test` or `--cv loo` never influence the choice.
+//! |trip energy error| first (the quantity scored, before it is scored out of fold). Only
+//! the training trips are seen: the held-out trips of `calibrate --test` or `--cv loo` never
+//! influence the choice.
 
 use rayon::prelude::*;
 use serde::Serialize;
