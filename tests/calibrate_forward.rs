@@ -205,6 +205,56 @@ fn plot_draws_the_log_against_both_cars() {
     assert!(d.join("figs/run.json").exists() && d.join("figs/summary.json").exists());
 }
 
+/// `--cv loo` leaves one log out: with two logs of the true car (the whole run, and its
+/// first 60 % as a shorter session), each is driven through the car fitted on the other and
+/// follows its speed far better than the preset, which runs past each route's end (so its
+/// energy is not scored) where the fitted car stays on it and is scored. One log is refused,
+/// with the flag named, before anything is fitted or written.
+#[test]
+fn cv_loo_fits_on_the_other_logs_and_scores_the_held_out_one() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    test_day(d);
+    let trace = std::fs::read_to_string(d.join("trace.csv")).unwrap();
+    let lines: Vec<&str> = trace.lines().collect();
+    let short = lines[..lines.len() * 6 / 10].join("\n") + "\n";
+    std::fs::write(d.join("short.csv"), short).unwrap();
+    let mut args = forward_args(&["--cv", "loo", "--json"]);
+    args.push("--telemetry");
+    args.push("short.csv");
+    let cv = &ok_json(d, &args)["cross_validation"];
+    let logs = cv["logs"].as_array().unwrap();
+    assert_eq!(logs.len(), 2, "{cv}");
+    for l in logs {
+        assert!(!l["written"].as_array().unwrap().is_empty(), "{l}");
+        let (b, a) = (&l["before"][0], &l["after"][0]);
+        let rmse = |r: &Value| r["speed_rmse_mps"].as_f64().unwrap();
+        assert!(
+            rmse(a) < 0.5 * rmse(b),
+            "{}: {} vs {}",
+            l["log"],
+            rmse(a),
+            rmse(b)
+        );
+    }
+    let f = |k: &str| cv[k].as_f64().unwrap();
+    assert!(
+        f("mean_speed_rmse_after_mps") < 0.5 * f("mean_speed_rmse_before_mps"),
+        "{cv}"
+    );
+    // the preset runs past the end of each held-out route, so its energy is never scored;
+    // the car fitted on the other log stays on it and is scored
+    assert!(cv["mean_abs_energy_error_before_pct"].is_null(), "{cv}");
+    assert!(f("mean_abs_energy_error_after_pct") < 10.0, "{cv}");
+    std::fs::remove_file(d.join("cal.toml")).unwrap();
+    let e = stderr_of_failure(d, &forward_args(&["--cv", "loo"]));
+    assert!(
+        e.contains("--cv loo") && e.contains("at least two logs"),
+        "{e}"
+    );
+    assert!(!d.join("cal.toml").exists());
+}
+
 #[test]
 fn bad_input_names_the_flag_and_writes_nothing() {
     let dir = tempfile::tempdir().unwrap();

@@ -37,7 +37,9 @@ pub struct CalibrateArgs {
     #[arg(long, default_value = "out/calibrated-vehicle.toml")]
     pub out: PathBuf,
     /// Cross-validate: `loo` (leave one trip out) chooses and fits the effects on all trips
-    /// but one, for every trip, and prints the held-out errors and their mean.
+    /// but one, for every trip, and prints the held-out errors and their mean. In forward
+    /// mode it leaves one log out: the car is fitted on the other logs and drives the held-out
+    /// log's throttle (at least two logs).
     #[arg(long, value_parser = ["loo"])]
     pub cv: Option<String>,
     /// Fit a payload per training trip (a trip-level parameter, kept apart from the global

@@ -8,6 +8,7 @@ use std::io::Write;
 use anyhow::{bail, Result};
 use ecotwin::io::staged::Staged;
 use ecotwin::measure::forward::{forward_compare_with, ForwardComparison};
+use ecotwin::measure::forward_crossval::{forward_leave_one_out, ForwardCrossValidation};
 use ecotwin::measure::forward_fit::{
     fit_forward, ForwardFit, ForwardFitProblem, ForwardFitSettings, ForwardParam, Loss, DEFAULT,
 };
@@ -26,6 +27,8 @@ struct ForwardCalibrationOut<'a> {
     after: &'a [ForwardComparison],
     data_issues: &'a [String],
     vehicle_file: &'a std::path::Path,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    cross_validation: Option<&'a ForwardCrossValidation>,
 }
 
 /// The flags backward mode takes and forward mode does not: one clear error each.
@@ -40,11 +43,6 @@ fn refuse_backward_flags(a: &CalibrateArgs) -> Result<()> {
             !a.test.is_empty(),
             "--test",
             "is not available in forward mode yet: every log is fitted",
-        ),
-        (
-            a.cv.is_some(),
-            "--cv",
-            "is not available in forward mode yet",
         ),
         (
             a.freeze,
@@ -111,6 +109,12 @@ pub fn run(a: &CalibrateArgs, out: &mut dyn Write) -> Result<()> {
         splits.push(super::laps::split(&tel, &a.common.laps)?);
         logs.push(tel);
     }
+    if a.cv.is_some() && logs.len() < 2 {
+        bail!(
+            "--cv loo in forward mode leaves one log out, so it needs at least two logs (--telemetry A.csv B.csv); {} given",
+            logs.len()
+        );
+    }
     let loss = if a.loss == "huber" {
         Loss::Huber
     } else {
@@ -127,6 +131,17 @@ pub fn run(a: &CalibrateArgs, out: &mut dyn Write) -> Result<()> {
         Ok(rows)
     };
     let (before, after) = (compare_all(&car)?, compare_all(&fitted)?);
+    // --cv loo: every log held out in turn (its throttle through the car fitted on the others)
+    let cv = match a.cv.as_deref() {
+        Some(_) => Some(forward_leave_one_out(
+            &car.params,
+            &params,
+            &logs,
+            loss,
+            &scoring,
+        )?),
+        None => None,
+    };
     let mut file = fit.car.clone();
     file.name = format!("{}-fitted", file.name);
     let written: Vec<&str> = fit
@@ -153,6 +168,7 @@ pub fn run(a: &CalibrateArgs, out: &mut dyn Write) -> Result<()> {
         after: &after,
         data_issues: &issues,
         vehicle_file: &a.out,
+        cross_validation: cv.as_ref(),
     };
     let json = super::json("forward calibration", &o)?;
     let mut files = Staged::new();
@@ -173,7 +189,10 @@ pub fn run(a: &CalibrateArgs, out: &mut dyn Write) -> Result<()> {
         return Ok(());
     }
     print_fit(&fit, &car.params.name, out)?;
-    print_pieces(&before, &after, out)?;
+    print_pieces(&before, &after, ("file", "fitted"), out)?;
+    if let Some(cv) = &cv {
+        print_cross_validation(cv, out)?;
+    }
     super::measure::print_issues(&issues, out)?;
     for f in &figures {
         writeln!(out, "figure: {}", f.display())?;
@@ -253,11 +272,12 @@ fn print_fit(fit: &ForwardFit, car: &str, out: &mut dyn Write) -> Result<()> {
 fn print_pieces(
     before: &[ForwardComparison],
     after: &[ForwardComparison],
+    (tag_before, tag_after): (&str, &str),
     out: &mut dyn Write,
 ) -> Result<()> {
     writeln!(out, "piece                car        distance m (log / model)  speed RMSE m/s  current RMSE A   measured J     model J    error J   error %")?;
     for (b, af) in before.iter().zip(after) {
-        for (tag, r) in [("file", b), ("fitted", af)] {
+        for (tag, r) in [(tag_before, b), (tag_after, af)] {
             writeln!(
                 out,
                 "{:<20} {:<8} {}",
@@ -276,5 +296,44 @@ fn print_pieces(
             "(no voltage logged: the measured energy is ∫ V_model·I_measured dt)"
         )?;
     }
+    Ok(())
+}
+
+/// The leave-one-log-out table: each log's pieces through the car as given and through the
+/// car fitted on the other logs, what those fits wrote, and the means.
+fn print_cross_validation(cv: &ForwardCrossValidation, out: &mut dyn Write) -> Result<()> {
+    writeln!(
+        out,
+        "leave-one-log-out: each log driven by its throttle through the car fitted on the other logs"
+    )?;
+    let before: Vec<ForwardComparison> = cv.logs.iter().flat_map(|l| l.before.clone()).collect();
+    let after: Vec<ForwardComparison> = cv.logs.iter().flat_map(|l| l.after.clone()).collect();
+    print_pieces(&before, &after, ("file", "held-out"), out)?;
+    for l in &cv.logs {
+        let written: Vec<String> = l
+            .written
+            .iter()
+            .map(|(n, v)| format!("{n} = {}", num(*v)))
+            .collect();
+        writeln!(
+            out,
+            "  {}: the fit on the other logs wrote {}",
+            l.log,
+            if written.is_empty() {
+                "nothing (the file's values)".to_string()
+            } else {
+                written.join(", ")
+            }
+        )?;
+    }
+    let pct = |e: Option<f64>| e.map_or("no piece scored".to_string(), |e| format!("{e:.2} %"));
+    writeln!(
+        out,
+        "  mean speed RMSE {:.2} → {:.2} m/s; mean |energy error| {} → {} (car as given → fitted on the others)",
+        cv.mean_speed_rmse_before_mps,
+        cv.mean_speed_rmse_after_mps,
+        pct(cv.mean_abs_energy_error_before_pct),
+        pct(cv.mean_abs_energy_error_after_pct)
+    )?;
     Ok(())
 }

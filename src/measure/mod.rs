@@ -165,6 +165,7 @@ pub mod evidence;
 pub mod explain;
 pub mod fit;
 pub mod forward;
+pub mod forward_crossval;
 pub mod forward_fit;
 pub mod lap_compare;
 pub mod laps;
