@@ -205,6 +205,48 @@ fn plot_draws_the_log_against_both_cars() {
     assert!(d.join("figs/run.json").exists() && d.join("figs/summary.json").exists());
 }
 
+/// A second log of the true car: the first 60 % of `trace.csv`, as `short.csv`.
+fn short_session(d: &Path) {
+    let trace = std::fs::read_to_string(d.join("trace.csv")).unwrap();
+    let lines: Vec<&str> = trace.lines().collect();
+    let short = lines[..lines.len() * 6 / 10].join("\n") + "\n";
+    std::fs::write(d.join("short.csv"), short).unwrap();
+}
+
+/// `--test 2` holds the second log out: the car is fitted on the first alone (one piece),
+/// and the held-out log, driven through it, follows its speed far better than through the
+/// preset. `--test` with `--cv` and a log number out of range are refused.
+#[test]
+fn test_logs_are_not_fitted_on_and_are_scored_through_the_fitted_car() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    test_day(d);
+    short_session(d);
+    let mut args = forward_args(&["--test", "2", "--json"]);
+    args.extend(["--telemetry", "short.csv"]);
+    let o = ok_json(d, &args);
+    assert_eq!(o["fit"]["pieces"], 1, "{}", o["fit"]);
+    assert_eq!(o["before"].as_array().unwrap().len(), 1);
+    let rmse = |k: &str| o[k][0]["speed_rmse_mps"].as_f64().unwrap();
+    assert_eq!(o["test_after"][0]["file"], "short", "{o}");
+    assert!(rmse("test_after") < 0.5 * rmse("test_before"), "{o}");
+    for (extra, want) in [
+        (
+            ["--test", "2", "--cv", "loo"].as_slice(),
+            "does not take --test",
+        ),
+        (
+            ["--test", "3"].as_slice(),
+            "--test 3: expected a trip number from 1 to 2",
+        ),
+    ] {
+        let mut args = forward_args(extra);
+        args.extend(["--telemetry", "short.csv"]);
+        let e = stderr_of_failure(d, &args);
+        assert!(e.contains(want), "{e}");
+    }
+}
+
 /// `--cv loo` leaves one log out: with two logs of the true car (the whole run, and its
 /// first 60 % as a shorter session), each is driven through the car fitted on the other and
 /// follows its speed far better than the preset, which runs past each route's end (so its
@@ -215,10 +257,7 @@ fn cv_loo_fits_on_the_other_logs_and_scores_the_held_out_one() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
     test_day(d);
-    let trace = std::fs::read_to_string(d.join("trace.csv")).unwrap();
-    let lines: Vec<&str> = trace.lines().collect();
-    let short = lines[..lines.len() * 6 / 10].join("\n") + "\n";
-    std::fs::write(d.join("short.csv"), short).unwrap();
+    short_session(d);
     let mut args = forward_args(&["--cv", "loo", "--json"]);
     args.push("--telemetry");
     args.push("short.csv");

@@ -11,7 +11,6 @@ use ecotwin::io::staged::Staged;
 use ecotwin::measure::calibrate::{calibrate_trips, OwnEffects, TripPayloadPrior};
 use ecotwin::measure::compare::compare_with;
 use ecotwin::measure::model::Model;
-use ecotwin::measure::trip::Trip;
 use ecotwin::vehicle::Vehicle;
 use serde::Serialize;
 
@@ -148,7 +147,8 @@ pub(super) fn refuse_cv_with_test(cv: bool, test: &[usize]) -> Result<()> {
     Ok(())
 }
 
-pub(super) fn split_trips(trips: &[Trip], held_out: &[usize]) -> Result<(Vec<Trip>, Vec<Trip>)> {
+/// The trips (or logs) split into those fitted on and the `--test` ones (1-based).
+pub(super) fn split_trips<T: Clone>(trips: &[T], held_out: &[usize]) -> Result<(Vec<T>, Vec<T>)> {
     for &i in held_out {
         if i == 0 || i > trips.len() {
             bail!(

@@ -17,6 +17,7 @@ use ecotwin::vehicle::{SemCar, Vehicle};
 use serde::Serialize;
 
 use super::calibrate::CalibrateArgs;
+use super::laps::FileLaps;
 use super::measure::num;
 
 #[derive(Serialize)]
@@ -25,6 +26,11 @@ struct ForwardCalibrationOut<'a> {
     fit: &'a ForwardFit,
     before: &'a [ForwardComparison],
     after: &'a [ForwardComparison],
+    /// The `--test` logs' pieces, through the car as given and the fitted car.
+    #[serde(skip_serializing_if = "<[_]>::is_empty")]
+    test_before: &'a [ForwardComparison],
+    #[serde(skip_serializing_if = "<[_]>::is_empty")]
+    test_after: &'a [ForwardComparison],
     data_issues: &'a [String],
     vehicle_file: &'a std::path::Path,
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -38,11 +44,6 @@ fn refuse_backward_flags(a: &CalibrateArgs) -> Result<()> {
             !a.effects.is_empty(),
             "--effects",
             "fits effects in backward mode; forward mode fits the car's own parameters (--params)",
-        ),
-        (
-            !a.test.is_empty(),
-            "--test",
-            "is not available in forward mode yet: every log is fitted",
         ),
         (
             a.freeze,
@@ -66,6 +67,66 @@ fn refuse_backward_flags(a: &CalibrateArgs) -> Result<()> {
         }
     }
     Ok(())
+}
+
+/// The pieces of each log `on` (with its lap split) driven through `car`.
+fn compare_logs(
+    car: &SemCar,
+    on: &[(&Telemetry, &FileLaps)],
+    scoring: &ecotwin::measure::lap_compare::Scoring,
+) -> Result<Vec<ForwardComparison>> {
+    let mut rows = Vec::new();
+    for (tel, s) in on {
+        rows.extend(forward_compare_with(car, tel, Some(&s.split), scoring)?);
+    }
+    Ok(rows)
+}
+
+/// The fitted car as the TOML file written (named `<name>-fitted`, its description saying
+/// what was fitted), checked to be finite.
+fn fitted_file_text(fit: &ForwardFit) -> Result<String> {
+    let mut file = fit.car.clone();
+    file.name = format!("{}-fitted", file.name);
+    let written: Vec<&str> = fit
+        .params
+        .iter()
+        .filter(|p| p.written)
+        .map(|p| p.name)
+        .collect();
+    file.description = format!(
+        "{} — calibrated in forward mode ({})",
+        file.description,
+        if written.is_empty() {
+            "nothing determined: the file's values".to_string()
+        } else {
+            written.join(", ")
+        }
+    );
+    ecotwin::io::finite::check("calibrated vehicle", &file)?;
+    Ok(toml::to_string(&file)?)
+}
+
+/// A log with its lap split.
+type Log = (Telemetry, FileLaps);
+
+/// Every `--telemetry` log with its lap split, and the data issues of all of them.
+fn read_logs(
+    a: &CalibrateArgs,
+    mapping: Option<&ecotwin::measure::telemetry::Mapping>,
+) -> Result<(Vec<Log>, Vec<String>)> {
+    let (mut logs, mut issues) = (Vec::new(), Vec::new());
+    for path in &a.common.telemetry {
+        let (tel, report) = Telemetry::from_csv(path, mapping)?;
+        for i in &report.issues {
+            issues.push(format!("{}:{}: {}", path.display(), i.line, i.message));
+        }
+        for b in ecotwin::measure::forward::braking_stretches(&tel) {
+            issues.push(b.note(&path.display().to_string()));
+        }
+        let split = super::laps::split(&tel, &a.common.laps)?;
+        logs.push((tel, split));
+    }
+    Ok((logs, issues))
 }
 
 /// `--params`: the named forward parameters, or the default set.
@@ -97,18 +158,11 @@ pub fn run(a: &CalibrateArgs, out: &mut dyn Write) -> Result<()> {
     let params = params(a)?;
     let mapping = super::measure::load_mapping(&a.common)?;
     let scoring = a.common.laps.scoring()?;
-    let (mut logs, mut issues, mut splits) = (Vec::new(), Vec::new(), Vec::new());
-    for path in &a.common.telemetry {
-        let (tel, report) = Telemetry::from_csv(path, mapping.as_ref())?;
-        for i in &report.issues {
-            issues.push(format!("{}:{}: {}", path.display(), i.line, i.message));
-        }
-        for b in ecotwin::measure::forward::braking_stretches(&tel) {
-            issues.push(b.note(&path.display().to_string()));
-        }
-        splits.push(super::laps::split(&tel, &a.common.laps)?);
-        logs.push(tel);
-    }
+    let (all, issues) = read_logs(a, mapping.as_ref())?;
+    super::calibrate::refuse_cv_with_test(a.cv.is_some(), &a.test)?;
+    // --test: the held-out logs are driven through the fitted car and never fitted on
+    let (train, test) = super::calibrate::split_trips(&all, &a.test)?;
+    let (logs, splits): (Vec<Telemetry>, Vec<FileLaps>) = train.into_iter().unzip();
     if a.cv.is_some() && logs.len() < 2 {
         bail!(
             "--cv loo in forward mode leaves one log out, so it needs at least two logs (--telemetry A.csv B.csv); {} given",
@@ -123,14 +177,17 @@ pub fn run(a: &CalibrateArgs, out: &mut dyn Write) -> Result<()> {
     let problem = ForwardFitProblem::new(&car.params, &params, &logs)?.with_loss(loss);
     let fit = fit_forward(&problem, &ForwardFitSettings::default());
     let fitted = SemCar::new(fit.car.clone(), &a.out.display().to_string())?;
-    let compare_all = |c: &SemCar| -> Result<Vec<ForwardComparison>> {
-        let mut rows = Vec::new();
-        for (tel, s) in logs.iter().zip(&splits) {
-            rows.extend(forward_compare_with(c, tel, Some(&s.split), &scoring)?);
-        }
-        Ok(rows)
-    };
-    let (before, after) = (compare_all(&car)?, compare_all(&fitted)?);
+    let compare_all = |c: &SemCar, on: &[(&Telemetry, &FileLaps)]| compare_logs(c, on, &scoring);
+    let train_logs: Vec<(&Telemetry, &FileLaps)> = logs.iter().zip(&splits).collect();
+    let test_logs: Vec<(&Telemetry, &FileLaps)> = test.iter().map(|(t, s)| (t, s)).collect();
+    let (before, after) = (
+        compare_all(&car, &train_logs)?,
+        compare_all(&fitted, &train_logs)?,
+    );
+    let (test_before, test_after) = (
+        compare_all(&car, &test_logs)?,
+        compare_all(&fitted, &test_logs)?,
+    );
     // --cv loo: every log held out in turn (its throttle through the car fitted on the others)
     let cv = match a.cv.as_deref() {
         Some(_) => Some(forward_leave_one_out(
@@ -142,30 +199,14 @@ pub fn run(a: &CalibrateArgs, out: &mut dyn Write) -> Result<()> {
         )?),
         None => None,
     };
-    let mut file = fit.car.clone();
-    file.name = format!("{}-fitted", file.name);
-    let written: Vec<&str> = fit
-        .params
-        .iter()
-        .filter(|p| p.written)
-        .map(|p| p.name)
-        .collect();
-    file.description = format!(
-        "{} — calibrated in forward mode ({})",
-        file.description,
-        if written.is_empty() {
-            "nothing determined: the file's values".to_string()
-        } else {
-            written.join(", ")
-        }
-    );
-    ecotwin::io::finite::check("calibrated vehicle", &file)?;
-    let text = toml::to_string(&file)?;
+    let text = fitted_file_text(&fit)?;
     let o = ForwardCalibrationOut {
         mode: "forward",
         fit: &fit,
         before: &before,
         after: &after,
+        test_before: &test_before,
+        test_after: &test_after,
         data_issues: &issues,
         vehicle_file: &a.out,
         cross_validation: cv.as_ref(),
@@ -175,7 +216,7 @@ pub fn run(a: &CalibrateArgs, out: &mut dyn Write) -> Result<()> {
     files.write(&a.out, text.as_bytes())?;
     let figures = match &a.common.plot {
         Some(dir) => super::measure_plots::forward_piece_plots(
-            &logs,
+            &all.iter().map(|(t, _)| t.clone()).collect::<Vec<_>>(),
             &[("car as given", &car), ("fitted car", &fitted)],
             dir,
             &mut files,
@@ -190,6 +231,13 @@ pub fn run(a: &CalibrateArgs, out: &mut dyn Write) -> Result<()> {
     }
     print_fit(&fit, &car.params.name, out)?;
     print_pieces(&before, &after, ("file", "fitted"), out)?;
+    if !test_before.is_empty() {
+        writeln!(
+            out,
+            "held-out logs (--test): driven through the car fitted without them"
+        )?;
+        print_pieces(&test_before, &test_after, ("file", "held-out"), out)?;
+    }
     if let Some(cv) = &cv {
         print_cross_validation(cv, out)?;
     }
