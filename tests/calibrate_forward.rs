@@ -213,6 +213,13 @@ fn short_session(d: &Path) {
     std::fs::write(d.join("short.csv"), short).unwrap();
 }
 
+/// [`forward_args`] with `short.csv` as a second log.
+fn two_log_args<'a>(extra: &[&'a str]) -> Vec<&'a str> {
+    let mut a = forward_args(extra);
+    a.extend(["--telemetry", "short.csv"]);
+    a
+}
+
 /// `--test 2` holds the second log out: the car is fitted on the first alone (one piece),
 /// and the held-out log, driven through it, follows its speed far better than through the
 /// preset. `--test` with `--cv` and a log number out of range are refused.
@@ -222,9 +229,7 @@ fn test_logs_are_not_fitted_on_and_are_scored_through_the_fitted_car() {
     let d = dir.path();
     test_day(d);
     short_session(d);
-    let mut args = forward_args(&["--test", "2", "--json"]);
-    args.extend(["--telemetry", "short.csv"]);
-    let o = ok_json(d, &args);
+    let o = ok_json(d, &two_log_args(&["--test", "2", "--json"]));
     assert_eq!(o["fit"]["pieces"], 1, "{}", o["fit"]);
     assert_eq!(o["before"].as_array().unwrap().len(), 1);
     let rmse = |k: &str| o[k][0]["speed_rmse_mps"].as_f64().unwrap();
@@ -240,9 +245,7 @@ fn test_logs_are_not_fitted_on_and_are_scored_through_the_fitted_car() {
             "--test 3: expected a trip number from 1 to 2",
         ),
     ] {
-        let mut args = forward_args(extra);
-        args.extend(["--telemetry", "short.csv"]);
-        let e = stderr_of_failure(d, &args);
+        let e = stderr_of_failure(d, &two_log_args(extra));
         assert!(e.contains(want), "{e}");
     }
 }
@@ -258,10 +261,7 @@ fn cv_loo_fits_on_the_other_logs_and_scores_the_held_out_one() {
     let d = dir.path();
     test_day(d);
     short_session(d);
-    let mut args = forward_args(&["--cv", "loo", "--json"]);
-    args.push("--telemetry");
-    args.push("short.csv");
-    let cv = &ok_json(d, &args)["cross_validation"];
+    let cv = &ok_json(d, &two_log_args(&["--cv", "loo", "--json"]))["cross_validation"];
     let logs = cv["logs"].as_array().unwrap();
     assert_eq!(logs.len(), 2, "{cv}");
     for l in logs {

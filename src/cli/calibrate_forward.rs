@@ -106,29 +106,6 @@ fn fitted_file_text(fit: &ForwardFit) -> Result<String> {
     Ok(toml::to_string(&file)?)
 }
 
-/// A log with its lap split.
-type Log = (Telemetry, FileLaps);
-
-/// Every `--telemetry` log with its lap split, and the data issues of all of them.
-fn read_logs(
-    a: &CalibrateArgs,
-    mapping: Option<&ecotwin::measure::telemetry::Mapping>,
-) -> Result<(Vec<Log>, Vec<String>)> {
-    let (mut logs, mut issues) = (Vec::new(), Vec::new());
-    for path in &a.common.telemetry {
-        let (tel, report) = Telemetry::from_csv(path, mapping)?;
-        for i in &report.issues {
-            issues.push(format!("{}:{}: {}", path.display(), i.line, i.message));
-        }
-        for b in ecotwin::measure::forward::braking_stretches(&tel) {
-            issues.push(b.note(&path.display().to_string()));
-        }
-        let split = super::laps::split(&tel, &a.common.laps)?;
-        logs.push((tel, split));
-    }
-    Ok((logs, issues))
-}
-
 /// `--params`: the named forward parameters, or the default set.
 fn params(a: &CalibrateArgs) -> Result<Vec<ForwardParam>> {
     if a.params.is_empty() {
@@ -156,9 +133,8 @@ pub fn run(a: &CalibrateArgs, out: &mut dyn Write) -> Result<()> {
     refuse_backward_flags(a)?;
     let car = sem_car(a)?;
     let params = params(a)?;
-    let mapping = super::measure::load_mapping(&a.common)?;
     let scoring = a.common.laps.scoring()?;
-    let (all, issues) = read_logs(a, mapping.as_ref())?;
+    let (all, issues) = super::laps::read_forward_logs(&a.common)?;
     super::calibrate::refuse_cv_with_test(a.cv.is_some(), &a.test)?;
     // --test: the held-out logs are driven through the fitted car and never fitted on
     let (train, test) = super::calibrate::split_trips(&all, &a.test)?;
@@ -216,7 +192,7 @@ pub fn run(a: &CalibrateArgs, out: &mut dyn Write) -> Result<()> {
     files.write(&a.out, text.as_bytes())?;
     let figures = match &a.common.plot {
         Some(dir) => super::measure_plots::forward_piece_plots(
-            &all.iter().map(|(t, _)| t.clone()).collect::<Vec<_>>(),
+            &all.iter().map(|(t, _)| t).collect::<Vec<_>>(),
             &[("car as given", &car), ("fitted car", &fitted)],
             dir,
             &mut files,

@@ -198,18 +198,15 @@ struct ForwardLaps<'a> {
     summary: LapSummary,
 }
 
-/// Forward comparison for a throttle-driven car: the logged throttle drives the twin.
-pub fn run_forward_compare(
-    a: &MeasureArgs,
-    car: &ecotwin::vehicle::SemCar,
-    out: &mut dyn Write,
-) -> Result<()> {
+/// A log with its lap split.
+pub type ForwardLog = (Telemetry, FileLaps);
+
+/// Every `--telemetry` log of a forward run (`compare` or `calibrate --mode forward`) with
+/// its lap split, and the data issues of all of them (the import's, and the braking stops
+/// the log does not record).
+pub(super) fn read_forward_logs(a: &MeasureArgs) -> Result<(Vec<ForwardLog>, Vec<String>)> {
     let mapping = super::measure::load_mapping(a)?;
-    let scoring = a.laps.scoring()?;
-    let mut rows = Vec::new();
-    let mut issues = Vec::new();
-    let mut splits = Vec::new();
-    let mut logs = Vec::new();
+    let (mut logs, mut issues) = (Vec::new(), Vec::new());
     for path in &a.telemetry {
         let (tel, report) = Telemetry::from_csv(path, mapping.as_ref())?;
         for i in &report.issues {
@@ -219,15 +216,29 @@ pub fn run_forward_compare(
             issues.push(b.note(&path.display().to_string()));
         }
         let s = split(&tel, &a.laps)?;
+        logs.push((tel, s));
+    }
+    Ok((logs, issues))
+}
+
+/// Forward comparison for a throttle-driven car: the logged throttle drives the twin.
+pub fn run_forward_compare(
+    a: &MeasureArgs,
+    car: &ecotwin::vehicle::SemCar,
+    out: &mut dyn Write,
+) -> Result<()> {
+    let scoring = a.laps.scoring()?;
+    let (read, mut issues) = read_forward_logs(a)?;
+    let mut rows = Vec::new();
+    for (tel, s) in &read {
         rows.extend(ecotwin::measure::forward::forward_compare_with(
             car,
-            &tel,
+            tel,
             Some(&s.split),
             &scoring,
         )?);
-        splits.push(s);
-        logs.push(tel);
     }
+    let (logs, splits): (Vec<Telemetry>, Vec<FileLaps>) = read.into_iter().unzip();
     // effects the car file lists besides its own parameters (e.g. an idle draw fitted by
     // calibrate) are applied by diagnose and calibrate, not by the forward simulation: say so
     if !car.params.effects.is_empty() {
@@ -272,6 +283,7 @@ pub fn run_forward_compare(
     let mut files = ecotwin::io::staged::Staged::new();
     let figures = match &a.plot {
         Some(dir) => {
+            let logs: Vec<&Telemetry> = logs.iter().collect();
             super::measure_plots::forward_piece_plots(&logs, &[("model", car)], dir, &mut files)?
         }
         None => Vec::new(),

@@ -99,7 +99,7 @@ pub(super) fn compare_plots(
 /// `--plot DIR`: for each piece of each log, the logged speed and current against those of
 /// `cars` driven by the logged throttle (`forward-<log>-<piece>.png/.svg`).
 pub(super) fn forward_piece_plots(
-    logs: &[ecotwin::measure::telemetry::Telemetry],
+    logs: &[&ecotwin::measure::telemetry::Telemetry],
     cars: &[(&str, &ecotwin::vehicle::SemCar)],
     dir: &Path,
     files: &mut Staged,
