@@ -113,6 +113,9 @@ pub fn run_explain(a: &ExplainArgs, out: &mut dyn Write) -> Result<()> {
         }
     }
     writeln!(out, "stopped: {}", e.stopped)?;
+    if let Some(b) = &e.branch {
+        writeln!(out, "near tie: {}", b.reason)?;
+    }
     if let Some(cv) = &cv {
         print_cross_validation(cv, "that the loop added on the others", out)?;
     }

@@ -29,7 +29,10 @@
 //! physically plausible, at most [`MAX_CHALLENGERS`] of them, those of least in-sample mean
 //! |trip energy error| first (the quantity scored, before it is scored out of fold). Only
 //! the training trips are seen: the held-out trips of `calibrate --test` or `--cv loo` never
-//! influence the choice.
+//! influence the choice. When a second challenger also beats the pick by the margin and
+//! comes within the margin of the winner, it is reported as the runner-up
+//! ([`DefaultChoice::runner_up`]): the inner folds cannot tell the two apart, and the loop of
+//! [`crate::measure::explain`] follows both.
 
 use rayon::prelude::*;
 use serde::Serialize;
@@ -65,6 +68,10 @@ pub struct DefaultChoice {
     pub diagnosis_top: Option<String>,
     /// The inner cross-validation (empty when there was nothing to choose between).
     pub inner: Vec<InnerScore>,
+    /// A second challenger that also beats the diagnosis' pick by the margin but comes
+    /// within the margin of the chosen one: the inner folds cannot tell the two apart, so
+    /// [`crate::measure::explain`] follows both (`None` when there is no such near tie).
+    pub runner_up: Option<String>,
     /// One sentence for the user.
     pub reason: String,
 }
@@ -144,6 +151,23 @@ fn challengers(
         .collect()
 }
 
+/// The mean |trip energy error| [%] of the effects `model` carries, each training trip
+/// scored by a refit of them on the inner folds it is not in (the figure of "nothing new" in
+/// [`choose_default`]): the score by which [`crate::measure::explain`] compares the ends of
+/// two paths. `None` when fewer than 3 trips have a measured energy or a fit fails.
+pub fn carried_cv_error(model: &Model, train: &[Trip], settings: &DiagnoseSettings) -> Option<f64> {
+    let scored: Vec<Trip> = train
+        .iter()
+        .filter(|t| t.measured_j.is_some())
+        .cloned()
+        .collect();
+    if scored.len() < 3 {
+        return None;
+    }
+    let folds = scored.len().min(INNER_FOLDS);
+    inner_cv_error(model, None, &scored, folds, settings.window_s)
+}
+
 /// The effect `calibrate` fits when none is named (see the module documentation). Only
 /// training trips may be passed.
 pub fn choose_default(model: &Model, train: &[Trip], settings: &DiagnoseSettings) -> DefaultChoice {
@@ -158,6 +182,7 @@ pub fn choose_default(model: &Model, train: &[Trip], settings: &DiagnoseSettings
         effect: d.top.clone(),
         diagnosis_top: d.top.clone(),
         inner: Vec::new(),
+        runner_up: None,
         reason,
     };
     // an energy effect picked by the diagnosis won on the energy evidence itself (ΔBIC
@@ -203,6 +228,16 @@ pub fn choose_default(model: &Model, train: &[Trip], settings: &DiagnoseSettings
         Some(b) => DefaultChoice {
             effect: b.effect.clone(),
             diagnosis_top: d.top.clone(),
+            runner_up: inner
+                .iter()
+                .skip(1)
+                .filter(|s| s.effect != b.effect)
+                .min_by(|x, y| x.cv_error_pct.total_cmp(&y.cv_error_pct))
+                .filter(|r| {
+                    r.cv_error_pct - b.cv_error_pct < margin_pct
+                        && first.cv_error_pct - r.cv_error_pct >= margin_pct
+                })
+                .and_then(|r| r.effect.clone()),
             reason: format!(
                 "{} predicts the energy of a training trip it was not fitted on best ({}-fold cross-validation on the {} training trips, mean |trip energy error|: {figures}); the diagnosis named {}",
                 label(b),
@@ -221,6 +256,7 @@ pub fn choose_default(model: &Model, train: &[Trip], settings: &DiagnoseSettings
                 effect: d.top.clone(),
                 diagnosis_top: d.top.clone(),
                 inner,
+                runner_up: None,
                 reason,
             }
         }
@@ -228,7 +264,7 @@ pub fn choose_default(model: &Model, train: &[Trip], settings: &DiagnoseSettings
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
     use crate::measure::calibrate::tests::{minibus, trip};
     use crate::measure::diagnose::Candidate;
@@ -239,7 +275,7 @@ mod tests {
     /// above the nominal 0.08 Ω, logged with voltage and current; the energy of the moving
     /// (not cornering) intervals carries a noise of ±1 MJ per window, alternating from window
     /// to window, that a trip total hardly sees but that drowns the load in the windows.
-    fn trips(model: &Model, ocv: f64) -> Vec<Trip> {
+    pub(crate) fn trips(model: &Model, ocv: f64) -> Vec<Trip> {
         let aux = by_name("aux").unwrap();
         (0..4)
             .map(|k| {
