@@ -155,6 +155,21 @@ fn steps_figure(
             own_fits(s).join(", ")
         ));
     }
+    if let Some(b) = &e.branch {
+        let end = |p: &ecotwin::measure::explain::PathEnd| {
+            let cv = p
+                .inner_cv_error_pct
+                .map_or("-".into(), |v| format!("{v:.2} %"));
+            format!("{} ({cv})", p.effects.join(" → "))
+        };
+        notes.push(format!(
+            "near tie at step {}, both followed (inner CV): {} / {}; kept {}",
+            b.step,
+            end(&b.paths[0]),
+            end(&b.paths[1]),
+            b.paths[b.kept].effects.join(" → ")
+        ));
+    }
     let fig = ecotwin::plot::explain_steps(
         &rows,
         &notes,
