@@ -108,6 +108,12 @@ pub fn run_explain(a: &ExplainArgs, out: &mut dyn Write) -> Result<()> {
             s.train.mean_abs_trip_error_pct,
             test_of(&s.test)
         )?;
+        if let Some([before, after]) = s.voltage_step_rms_v {
+            writeln!(
+                out,
+                "        judged on the voltage (it changes no modelled energy): RMS residual step {before:.4} V → {after:.4} V"
+            )?;
+        }
         for w in &s.warnings {
             writeln!(out, "        warning: {w}")?;
         }

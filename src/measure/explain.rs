@@ -1,8 +1,10 @@
 //! The measurement loop as one step-by-step explanation: diagnose the model on the training
 //! trips, fit the top effect (jointly with those already found, [`calibrate`]), and repeat
 //! until nothing is significant, a fit is physically implausible, or a step no longer lowers
-//! the error (the held-out error when there are test trips, else the training error).
-//! Effects are selected and fitted on the training trips only.
+//! the error (the held-out error when there are test trips, else the training error; an
+//! effect of the voltage channel, which changes no modelled energy, by the RMS of the steps
+//! of the terminal-voltage residual). Effects are selected and fitted on the training trips
+//! only.
 //!
 //! The loop is greedy, and a greedy path can lock itself in: an effect that is chosen by a
 //! hair can absorb what a pair of others explains better together (on the BMW i3 logs, a
@@ -18,12 +20,13 @@
 
 use serde::Serialize;
 
-use crate::effects::by_name;
+use crate::effects::{by_name, Channel};
 use crate::error::Result;
 use crate::measure::calibrate::{calibrate, Fitted};
 use crate::measure::choice::{carried_cv_error, choose_default};
 use crate::measure::compare::{compare, Overall};
 use crate::measure::diagnose::DiagnoseSettings;
+use crate::measure::evidence::voltage_residuals;
 use crate::measure::model::Model;
 use crate::measure::trip::Trip;
 
@@ -36,6 +39,11 @@ pub struct Step {
     pub fitted: Vec<Fitted>,
     pub train: Overall,
     pub test: Option<Overall>,
+    /// For an effect of the voltage channel (a pack resistance, which changes no modelled
+    /// energy): the RMS of the terminal-voltage residual's steps on the judged trips, before
+    /// and after the step [V].
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub voltage_step_rms_v: Option<[f64; 2]>,
     pub warnings: Vec<String>,
 }
 
@@ -183,6 +191,14 @@ fn second_end_wins(ends: &[PathEnd; 2], margin_pct: f64) -> bool {
     }
 }
 
+/// RMS of the steps of the terminal-voltage residual of `m` on `trips` (the residual the
+/// voltage channel of the diagnosis fits: the slow drift of the open-circuit voltage cancels
+/// in its steps) [V]; `None` when no trip logs a voltage.
+fn voltage_step_rms_v_of(m: &Model, trips: &[Trip]) -> Option<f64> {
+    let r = voltage_residuals(m, trips);
+    (!r.is_empty()).then(|| (r.iter().map(|x| x * x).sum::<f64>() / r.len() as f64).sqrt())
+}
+
 /// The fixed inputs of the loop.
 struct Loop<'a> {
     train: &'a [Trip],
@@ -246,26 +262,54 @@ impl Loop<'_> {
                 "`{name}` was named, but its fit is physically implausible: not added"
             )));
         }
-        let (before, after) = match (cal.test_before, cal.test_after) {
-            (Some(b), Some(a)) => (b, a),
-            _ => (cal.before, cal.after),
-        };
         let which = if cal.test_after.is_some() {
             "held-out"
         } else {
             "training"
         };
-        if after.mean_abs_trip_error_pct >= before.mean_abs_trip_error_pct {
-            return Ok(Err(format!(
-                "`{name}` was named, but adding it does not lower the {which} error ({:.2} % → {:.2} %): not added",
-                before.mean_abs_trip_error_pct, after.mean_abs_trip_error_pct
-            )));
+        let mut voltage_step_rms_v = None;
+        if effect.channel() == Channel::Voltage {
+            // a pack resistance changes no modelled energy: it is judged on the voltage
+            let judged = if self.test.is_empty() {
+                self.train
+            } else {
+                self.test
+            };
+            let (before, after) = match (
+                voltage_step_rms_v_of(m, judged),
+                voltage_step_rms_v_of(&cal.calibrated, judged),
+            ) {
+                (Some(b), Some(a)) => (b, a),
+                _ => {
+                    return Ok(Err(format!(
+                        "`{name}` was named, but the {which} trips log no terminal voltage to judge it by: not added"
+                    )))
+                }
+            };
+            if after >= before {
+                return Ok(Err(format!(
+                    "`{name}` was named, but adding it does not lower the {which} voltage residual (RMS step {before:.4} V → {after:.4} V): not added"
+                )));
+            }
+            voltage_step_rms_v = Some([before, after]);
+        } else {
+            let (before, after) = match (cal.test_before, cal.test_after) {
+                (Some(b), Some(a)) => (b, a),
+                _ => (cal.before, cal.after),
+            };
+            if after.mean_abs_trip_error_pct >= before.mean_abs_trip_error_pct {
+                return Ok(Err(format!(
+                    "`{name}` was named, but adding it does not lower the {which} error ({:.2} % → {:.2} %): not added",
+                    before.mean_abs_trip_error_pct, after.mean_abs_trip_error_pct
+                )));
+            }
         }
         let step = Step {
             effect: name.to_string(),
             fitted: cal.fitted.clone(),
             train: cal.after,
             test: cal.test_after,
+            voltage_step_rms_v,
             warnings: cal.warnings.clone(),
         };
         Ok(Ok((step, cal.calibrated)))
@@ -335,5 +379,41 @@ mod tests {
         assert!(!wins(end(2, Some(5.0)), end(1, Some(6.1))));
         assert!(!wins(end(1, Some(5.0)), end(1, None)));
         assert!(!wins(end(1, None), end(1, Some(1.0))));
+    }
+
+    /// A pack resistance changes no modelled energy, so it is judged on the voltage: on
+    /// trips with a hidden load and a pack resistance 0.04 Ω above the nominal, the loop adds
+    /// the load and then the resistance (its voltage residual falls), and stops.
+    #[test]
+    fn a_pack_resistance_is_added_when_it_lowers_the_voltage_residual() {
+        let Vehicle::SimpleEv(ev) = presets::vehicle("minibus-ev").unwrap() else {
+            unreachable!("minibus-ev is a simple EV")
+        };
+        let ocv = ev.battery_ocv_v;
+        let model = Model::simple(ev).unwrap();
+        let trips = trips(&model, ocv);
+        let x = explain(&model, &trips, &[], &DiagnoseSettings::default(), 4).unwrap();
+        let named: Vec<&str> = x.steps.iter().map(|s| s.effect.as_str()).collect();
+        assert!(named.contains(&"aux"), "{named:?}: {}", x.stopped);
+        let r = x
+            .steps
+            .iter()
+            .find(|s| s.effect == "battery_resistance")
+            .unwrap_or_else(|| panic!("{named:?}: {}", x.stopped));
+        let [before, after] = r.voltage_step_rms_v.unwrap();
+        assert!(after < 0.5 * before, "{before} → {after}");
+        let extra = r
+            .fitted
+            .iter()
+            .find(|f| f.parameter == "extra_ohm")
+            .unwrap()
+            .value;
+        assert!((extra - 0.04).abs() < 0.004, "extra_ohm {extra}");
+        // the energy steps carry no voltage figure
+        assert!(x
+            .steps
+            .iter()
+            .filter(|s| s.effect != "battery_resistance")
+            .all(|s| s.voltage_step_rms_v.is_none()));
     }
 }
