@@ -26,6 +26,9 @@
 #   battery_r   (r_factor - 1) * battery_resistance_ohm -> extra_ohm
 # A single-effect case's size is the first step's fit when that step names the effect; a
 # two-effect case's sizes are those of the last calibration (which refits all effects jointly).
+#
+# With SCORE_LOOP=explain in the environment, the loop is one `ecotwin explain --json` per case
+# (its steps, stop rule and near-tie branch) instead of the repeated diagnose/calibrate.
 set -euo pipefail
 dir=${1:-../shared/data/hidden-effects-dev-v2}
 bin=${2:-target/release/ecotwin}
@@ -94,7 +97,15 @@ def score_case(case_dir, tmp):
     trips = sorted(glob.glob(os.path.join(case_dir, "trip_*.csv")))
     vehicle, named, errs, cals, error = veh_file, [], [], [], None
     try:
-        for step in (1, 2, 3):
+        if os.environ.get("SCORE_LOOP") == "explain":
+            x = run(["explain", "--vehicle", vehicle, "--telemetry", *trips, "--max-steps", "3",
+                     "--out", os.path.join(tmp, f"{name}-explained.toml"), "--json"])
+            errs = [x["start_train"]["mean_abs_trip_error_pct"]]
+            for s in x["steps"]:
+                named.append(s["effect"])
+                errs.append(s["train"]["mean_abs_trip_error_pct"])
+                cals.append({"fitted": s["fitted"]})
+        for step in (1, 2, 3) if os.environ.get("SCORE_LOOP") != "explain" else ():
             d = run(["diagnose", "--vehicle", vehicle, "--telemetry", *trips, "--json"])
             errs.append(d["baseline_mean_abs_trip_error_pct"])
             if not d["top"]:
