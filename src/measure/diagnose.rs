@@ -313,14 +313,7 @@ pub fn diagnose(model: &Model, trips: &[Trip], settings: &DiagnoseSettings) -> D
         // a physically impossible fit is never the answer, however well it fits
         let implausible = effect.implausible(&fit.params, &nom);
         let strong = delta_bic > settings.min_delta_bic && explained >= settings.min_explained;
-        let after = match channel {
-            Channel::Energy => mean_abs_trip_error(&with, trips),
-            Channel::Voltage => baseline,
-        };
-        // an energy effect fitted to the windows that makes the trips' own energies worse
-        // than without it, by the practical size, fits the windows' noise, not the car
-        let worsens = after > baseline + 100.0 * settings.min_energy_change;
-        let significant = strong && size && implausible.is_empty() && !worsens;
+        let significant = strong && size && implausible.is_empty();
         let only_implausible = strong && size && !implausible.is_empty();
         let mut warnings = identifiability_warnings(effect, &fit);
         warnings.extend(
@@ -328,11 +321,10 @@ pub fn diagnose(model: &Model, trips: &[Trip], settings: &DiagnoseSettings) -> D
                 .iter()
                 .map(|w| format!("physically implausible, so not significant: {w}")),
         );
-        if strong && size && worsens {
-            warnings.push(format!(
-                "fits the windows but makes the trip energies worse ({baseline:.2} % → {after:.2} % mean |trip error|), so not significant"
-            ));
-        }
+        let after = match channel {
+            Channel::Energy => mean_abs_trip_error(&with, trips),
+            Channel::Voltage => baseline,
+        };
         Some(Candidate {
             name: effect.name().into(),
             channel,
@@ -536,58 +528,5 @@ mod tests {
         let mut out = vec![candidate("road_load", 305.8), candidate("crr_speed", 300.0)];
         out[1].significant = false;
         assert_eq!(prefer_nested(&mut out, 10.0), None);
-    }
-
-    /// Window energies that carry a payload's signature that the trip totals do not: each
-    /// interval's measured energy is that of the minibus with 600 kg more, less the trip's
-    /// extra energy spread evenly over its time, so every trip total is the nominal model's
-    /// exactly. A payload fits that signature in the windows (strongly: ΔBIC above the
-    /// threshold, most of the residual explained), but fitted, it makes the trip totals
-    /// worse: it is not named.
-    #[test]
-    fn an_effect_that_makes_the_trip_energies_worse_is_not_significant() {
-        use crate::measure::calibrate::tests::{minibus, trip};
-        let model = minibus();
-        let payload = crate::effects::by_name("payload").unwrap();
-        let trips: Vec<Trip> = (0..4)
-            .map(|k| {
-                let mut t = trip(&model, &[(payload, vec![600.0])], k as f64);
-                let nominal: f64 = t
-                    .intervals
-                    .iter()
-                    .map(|iv| model.interval_energy_j(iv))
-                    .sum();
-                let duration: f64 = t.intervals.iter().map(|iv| iv.dt_s).sum();
-                let meas = t.measured_j.as_mut().unwrap();
-                let extra_w = (meas.iter().sum::<f64>() - nominal) / duration;
-                for (e, iv) in meas.iter_mut().zip(&t.intervals) {
-                    *e -= extra_w * iv.dt_s;
-                }
-                t
-            })
-            .collect();
-        let settings = DiagnoseSettings::default();
-        let d = diagnose(&model, &trips, &settings);
-        let payload = d.effects.iter().find(|c| c.name == "payload").unwrap();
-        // the windows alone would name it
-        assert!(payload.delta_bic > settings.min_delta_bic, "{payload:?}");
-        assert!(
-            payload.explained_fraction >= settings.min_explained,
-            "{payload:?}"
-        );
-        assert!(
-            payload.mean_abs_trip_error_pct > d.baseline_mean_abs_trip_error_pct + 1.0,
-            "{payload:?}"
-        );
-        assert!(!payload.significant, "{payload:?}");
-        assert!(
-            payload
-                .warnings
-                .iter()
-                .any(|w| w.contains("makes the trip energies worse")),
-            "{:?}",
-            payload.warnings
-        );
-        assert_ne!(d.top.as_deref(), Some("payload"), "{}", d.verdict);
     }
 }
