@@ -178,13 +178,17 @@ section_measurement_dev() {
 }
 
 section_validation_generator() {
-    say "docs/validation.md (independent generator): seeds 6 and 7 scored, and the cornering fits against the energy window (about 40 min)"
+    say "docs/validation.md (independent generator): seeds 6 to 9 scored (the repeated loop, and seeds 8 and 9 with explain), and the cornering fits against the energy window (about 80 min)"
     local d c w
     d="$(mktemp -d)"
-    for seed in 6 7; do
+    for seed in 6 7 8 9; do
         run python3 tools/hidden-gen/generate.py --cases 120 --seed "$seed" --out "$d/gen$seed" --two-effect-fraction 0.2 --trips 4 | tail -3
         run bash scripts/score-hidden-effects.sh "$d/gen$seed" "$E" | tail -16
     done
+    for seed in 8 9; do
+        SCORE_LOOP=explain run bash scripts/score-hidden-effects.sh "$d/gen$seed" "$E" | tail -16
+    done
+    SCORE_LOOP=explain run bash scripts/score-hidden-effects.sh ../shared/data/hidden-effects-dev-v2 "$E" | tail -16
     for c in gen7/case_012 gen6/case_021 gen7/case_002; do
         for w in 60 300 3600; do
             run "$E" calibrate --vehicle "$d/$c/vehicle.json" --telemetry "$d/$c"/trip_0*.csv --effects cornering --window-s "$w" --out "$d/x.toml" | grep drag_per_n
