@@ -271,6 +271,17 @@ pub(crate) mod tests {
     use crate::measure::evidence::{windows, Regime};
     use crate::vehicle::{presets, Vehicle};
 
+    /// The minibus model and its [`trips`].
+    pub(crate) fn minibus_trips() -> (Model, Vec<Trip>) {
+        let Vehicle::SimpleEv(ev) = presets::vehicle("minibus-ev").unwrap() else {
+            unreachable!("minibus-ev is a simple EV")
+        };
+        let ocv = ev.battery_ocv_v;
+        let model = Model::simple(ev).unwrap();
+        let trips = trips(&model, ocv);
+        (model, trips)
+    }
+
     /// Trips of a minibus with an extra auxiliary load of 1 500 W and a pack resistance 0.04 Ω
     /// above the nominal 0.08 Ω, logged with voltage and current; the energy of the moving
     /// (not cornering) intervals carries a noise of ±1 MJ per window, alternating from window
@@ -334,12 +345,7 @@ pub(crate) mod tests {
 
     #[test]
     fn an_energy_effect_that_predicts_unseen_trips_beats_a_voltage_pick() {
-        let Vehicle::SimpleEv(ev) = presets::vehicle("minibus-ev").unwrap() else {
-            unreachable!("minibus-ev is a simple EV")
-        };
-        let ocv = ev.battery_ocv_v;
-        let model = Model::simple(ev).unwrap();
-        let trips = trips(&model, ocv);
+        let (model, trips) = minibus_trips();
         let settings = DiagnoseSettings::default();
         let c = choose_default(&model, &trips, &settings);
         // the diagnosis ranks the pack resistance first: the load explains too little of

@@ -319,8 +319,7 @@ impl Loop<'_> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::measure::choice::tests::trips;
-    use crate::vehicle::{presets, Vehicle};
+    use crate::measure::choice::tests::minibus_trips;
 
     /// With every trip at one ambient temperature, a heater is a constant load too: `aux`
     /// and `heater` fit the hidden 1 500 W load equally well, so the choice is a near tie.
@@ -328,12 +327,7 @@ mod tests {
     /// one the rule of [`settle`] picks from the two inner cross-validation figures.
     #[test]
     fn a_near_tie_is_followed_both_ways_and_the_better_end_is_kept() {
-        let Vehicle::SimpleEv(ev) = presets::vehicle("minibus-ev").unwrap() else {
-            unreachable!("minibus-ev is a simple EV")
-        };
-        let ocv = ev.battery_ocv_v;
-        let model = Model::simple(ev).unwrap();
-        let mut trips = trips(&model, ocv);
+        let (model, mut trips) = minibus_trips();
         for t in &mut trips {
             for iv in &mut t.intervals {
                 iv.ambient_c = 10.0;
@@ -383,15 +377,10 @@ mod tests {
 
     /// A pack resistance changes no modelled energy, so it is judged on the voltage: on
     /// trips with a hidden load and a pack resistance 0.04 Ω above the nominal, the loop adds
-    /// the load and then the resistance (its voltage residual falls), and stops.
+    /// the load and the resistance (its voltage residual falls by more than half), at its size.
     #[test]
     fn a_pack_resistance_is_added_when_it_lowers_the_voltage_residual() {
-        let Vehicle::SimpleEv(ev) = presets::vehicle("minibus-ev").unwrap() else {
-            unreachable!("minibus-ev is a simple EV")
-        };
-        let ocv = ev.battery_ocv_v;
-        let model = Model::simple(ev).unwrap();
-        let trips = trips(&model, ocv);
+        let (model, trips) = minibus_trips();
         let x = explain(&model, &trips, &[], &DiagnoseSettings::default(), 4).unwrap();
         let named: Vec<&str> = x.steps.iter().map(|s| s.effect.as_str()).collect();
         assert!(named.contains(&"aux"), "{named:?}: {}", x.stopped);
