@@ -406,6 +406,7 @@ pub(crate) mod tests {
             ],
             top: Some("battery_resistance".into()),
             verdict: String::new(),
+            pair: None,
             windows: 100,
             baseline_mean_abs_trip_error_pct: 6.3,
         };

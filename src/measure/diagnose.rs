@@ -24,11 +24,12 @@ use std::collections::BTreeMap;
 use rayon::prelude::*;
 use serde::Serialize;
 
-use crate::effects::{Channel, Effect, EffectList, Param, REGISTRY};
+use crate::effects::{by_name, Channel, Effect, EffectList, Param, REGISTRY};
 use crate::measure::evidence::{
     bins, energy_evidence, fit_classed, sse, voltage_residuals, Bins, ClassedFit, Classes,
 };
 use crate::measure::fit::identifiability_warnings;
+use crate::measure::lookahead::{look_ahead, PairChoice};
 use crate::measure::model::Model;
 use crate::measure::trip::Trip;
 
@@ -90,6 +91,10 @@ pub struct Diagnosis {
     pub top: Option<String>,
     /// A sentence for the user.
     pub verdict: String,
+    /// When a pair of two other effects beat every pair with the single-effect ranking's
+    /// pick ([`crate::measure::lookahead`]): which effect it named first instead.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub pair: Option<PairChoice>,
     /// Number of energy bins (regime-split windows).
     pub windows: usize,
     /// Mean |trip energy error| of the nominal model [%].
@@ -158,13 +163,13 @@ struct Setting<'a> {
 }
 
 impl Setting<'_> {
-    /// The own effects (from their values, unless `own` is false) and then `extra`, as one
+    /// The own effects (from their values, unless `own` is false) and then `extras`, as one
     /// parameter list, with the function that splits a parameter vector back into effects.
-    fn params(&self, extra: Option<&'static dyn Effect>, own: bool) -> (EffectList, Vec<Param>) {
+    fn params(&self, extras: &[&'static dyn Effect], own: bool) -> (EffectList, Vec<Param>) {
         let nom = self.base.nominal();
         let mut set: EffectList = if own { self.own.clone() } else { Vec::new() };
-        if let Some(e) = extra {
-            set.push((e, e.params_for(nom).iter().map(|p| p.initial).collect()));
+        for e in extras {
+            set.push((*e, e.params_for(nom).iter().map(|p| p.initial).collect()));
         }
         let spec = set
             .iter()
@@ -265,7 +270,7 @@ pub fn diagnose(model: &Model, trips: &[Trip], settings: &DiagnoseSettings) -> D
     let (null_energy, null_model) = if own.is_empty() {
         (energy_classes.profile(&ev0.scaled()), model.clone())
     } else {
-        let (set, spec) = setting.params(None, true);
+        let (set, spec) = setting.params(&[], true);
         let (f, m) = setting.fit(&set, &spec, Channel::Energy, &energy_classes);
         (f.profile.min(energy_classes.profile(&ev0.scaled())), m)
     };
@@ -287,7 +292,7 @@ pub fn diagnose(model: &Model, trips: &[Trip], settings: &DiagnoseSettings) -> D
         }
         // a voltage effect is fitted alone: the energy effects do not change the voltage
         let refit_own = channel == Channel::Energy;
-        let (set, all) = setting.params(Some(effect), refit_own);
+        let (set, all) = setting.params(&[effect], refit_own);
         let (cf, with) = setting.fit(&set, &all, channel, classes);
         let at = all.len() - k;
         let fit = cf.fit.slice(at..all.len());
@@ -372,6 +377,12 @@ pub fn diagnose(model: &Model, trips: &[Trip], settings: &DiagnoseSettings) -> D
             .then(b.explained_fraction.total_cmp(&a.explained_fraction))
     });
     let nested_over = prefer_nested(&mut out, settings.min_delta_bic);
+    let pair = pair_look_ahead(
+        &mut out,
+        &setting,
+        (null_energy, &energy_classes),
+        settings.min_delta_bic,
+    );
     let top = out.iter().find(|c| c.significant).map(|c| c.name.clone());
     let verdict = match out.iter().find(|c| c.significant) {
         Some(c) => {
@@ -384,7 +395,19 @@ pub fn diagnose(model: &Model, trips: &[Trip], settings: &DiagnoseSettings) -> D
             if !v.ends_with('.') {
                 v.push('.');
             }
-            if let Some((general, bic)) = &nested_over {
+            if let Some(p) = &pair {
+                v.push_str(&format!(
+                    " Note: {} fits best alone, but {} with {} explains the data better together (joint ΔBIC {:.1}) than {} with any partner (at best with {}: {:.1}), so {} is named first.",
+                    p.replaced,
+                    p.pair[0],
+                    p.pair[1],
+                    p.pair_delta_bic,
+                    p.replaced,
+                    p.best_with_replaced.iter().find(|n| **n != p.replaced).map_or("?", String::as_str),
+                    p.best_with_replaced_delta_bic,
+                    p.named
+                ));
+            } else if let Some((general, bic)) = &nested_over {
                 v.push_str(&format!(
                     " Note: {general} fits slightly better (ΔBIC {bic:.1} against {:.1}) but contains {} as a special case, and its extra parameters do not beat it by the significance margin of {:.0}.",
                     c.delta_bic, c.name, settings.min_delta_bic
@@ -395,6 +418,7 @@ pub fn diagnose(model: &Model, trips: &[Trip], settings: &DiagnoseSettings) -> D
                 .iter()
                 .filter(|o| o.significant && o.name != c.name && o.channel == c.channel)
                 .filter(|o| nested_over.as_ref().is_none_or(|(g, _)| *g != o.name))
+                .filter(|o| pair.as_ref().is_none_or(|p| p.replaced != o.name))
                 .find(|o| c.delta_bic - o.delta_bic < 2.0)
             {
                 v.push_str(&format!(
@@ -419,9 +443,52 @@ pub fn diagnose(model: &Model, trips: &[Trip], settings: &DiagnoseSettings) -> D
         effects: out,
         top,
         verdict,
+        pair,
         windows: ev0.residual_j.len(),
         baseline_mean_abs_trip_error_pct: baseline,
     }
+}
+
+/// The one-step look-ahead of [`crate::measure::lookahead`] on the ranked candidates `out`
+/// (energy channel; `null` its profile −2 log-likelihood without a new effect, over
+/// `classes`): when a pair without the pick wins, its member named first is moved to the
+/// front.
+fn pair_look_ahead(
+    out: &mut [Candidate],
+    setting: &Setting,
+    (null, classes): (f64, &Classes),
+    margin: f64,
+) -> Option<PairChoice> {
+    out.first()
+        .filter(|c| c.significant && c.channel == Channel::Energy)?;
+    let nom = *setting.base.nominal();
+    let ln_n = (classes.len() as f64).ln();
+    let joint = |a: &str, b: &str| -> Option<f64> {
+        let (ea, eb) = (by_name(a).ok()?, by_name(b).ok()?);
+        let (ka, kb) = (ea.params_for(&nom).len(), eb.params_for(&nom).len());
+        if classes.len() <= ka + kb + 1 {
+            return None;
+        }
+        let (set, spec) = setting.params(&[ea, eb], true);
+        let (cf, _) = setting.fit(&set, &spec, Channel::Energy, classes);
+        let at = spec.len() - ka - kb;
+        let p = &cf.fit.params;
+        let plausible = ea.implausible(&p[at..at + ka], &nom).is_empty()
+            && eb.implausible(&p[at + ka..], &nom).is_empty();
+        plausible.then(|| null - cf.profile - (ka + kb) as f64 * ln_n)
+    };
+    let contains = |a: &str, b: &str| by_name(a).is_ok_and(|e| e.contains().contains(&b));
+    let choice = {
+        let ranked: Vec<(&str, f64)> = out
+            .iter()
+            .filter(|c| c.significant && c.channel == Channel::Energy)
+            .map(|c| (c.name.as_str(), c.delta_bic))
+            .collect();
+        look_ahead(&ranked, margin, joint, contains)?
+    };
+    let at = out.iter().position(|c| c.name == choice.named)?;
+    out[..=at].rotate_right(1);
+    Some(choice)
 }
 
 /// Moves a nested effect ahead of the more general one that contains it

@@ -169,6 +169,7 @@ pub mod forward_crossval;
 pub mod forward_fit;
 pub mod lap_compare;
 pub mod laps;
+pub mod lookahead;
 pub mod model;
 pub mod synth;
 pub mod trip;
