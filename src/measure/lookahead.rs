@@ -13,7 +13,8 @@
 //! pick T among them), every pair is fitted jointly, with the effects the model carries
 //! refitted, and scored by ΔBIC as a single candidate is (the gain of the profile −2
 //! log-likelihood less k·ln n, k the pair's parameters). Let P be the best pair without T.
-//! T stands unless P beats every pair with T:
+//! T stands unless P beats T alone by the significance margin (two effects must earn their
+//! place against one) and P beats every pair with T:
 //!
 //! - a pair with T that **generalizes** P (P with one of its effects replaced by T, which
 //!   contains it: [`crate::effects::Effect::contains`]) must be better than P by the
@@ -94,16 +95,18 @@ pub fn look_ahead(
     };
     let (other, other_bic) = *best(false)?;
     let (with, with_bic) = *best(true)?;
-    let beaten = scored
-        .iter()
-        .filter(|(p, _)| p.contains(&top))
-        .all(|(p, b)| {
-            if generalizes(p, &other, &contains) {
-                b - other_bic <= margin
-            } else {
-                other_bic - b > margin
-            }
-        });
+    // two effects must explain the data better than the pick alone, by the margin
+    let beaten = other_bic - ranked[0].1 > margin
+        && scored
+            .iter()
+            .filter(|(p, _)| p.contains(&top))
+            .all(|(p, b)| {
+                if generalizes(p, &other, &contains) {
+                    b - other_bic <= margin
+                } else {
+                    other_bic - b > margin
+                }
+            });
     if !beaten {
         return None;
     }
@@ -174,8 +177,9 @@ mod tests {
     }
 
     /// The general pair earns its extra parameters when it is better by more than the
-    /// margin; an unrelated pair with the pick must be worse by the margin; and the pick in
-    /// the best pair, or fewer than three candidates, leaves the ranking alone.
+    /// margin; an unrelated pair with the pick must be worse by the margin; the other pair
+    /// must beat the pick alone by the margin; and the pick in the best pair, or fewer than
+    /// three candidates, leaves the ranking alone.
     #[test]
     fn the_pick_stands_unless_the_other_pair_is_better_by_the_rule() {
         let general_earns = table(&[
@@ -202,5 +206,18 @@ mod tests {
         ]);
         assert!(look_ahead(&RANKED, 10.0, top_in_best, contains).is_none());
         assert!(look_ahead(&RANKED[..2], 10.0, table(&[]), contains).is_none());
+        // generator seed 6, case 31 (a payload alone): a drive efficiency with the road load
+        // beats every pair with the payload by 10.1, but the payload alone only by 8.3
+        let ranked = [
+            ("payload", 91.4),
+            ("drive_efficiency", 81.7),
+            ("road_load", 48.7),
+        ];
+        let not_better_than_alone = table(&[
+            ("payload", "drive_efficiency", 89.6),
+            ("payload", "road_load", 88.0),
+            ("drive_efficiency", "road_load", 99.7),
+        ]);
+        assert!(look_ahead(&ranked, 10.0, not_better_than_alone, contains).is_none());
     }
 }
