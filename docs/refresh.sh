@@ -178,14 +178,14 @@ section_measurement_dev() {
 }
 
 section_validation_generator() {
-    say "docs/validation.md (independent generator): seeds 6 to 10 scored (the repeated loop, and seeds 8 to 10 with explain), and the cornering fits against the energy window (about 90 min)"
+    say "docs/validation.md (independent generator): seeds 6 to 11 scored (the repeated loop, and seeds 8 to 11 with explain), and the cornering fits against the energy window (about 100 min)"
     local d c w
     d="$(mktemp -d)"
-    for seed in 6 7 8 9 10; do
+    for seed in 6 7 8 9 10 11; do
         run python3 tools/hidden-gen/generate.py --cases 120 --seed "$seed" --out "$d/gen$seed" --two-effect-fraction 0.2 --trips 4 | tail -3
         run bash scripts/score-hidden-effects.sh "$d/gen$seed" "$E" | tail -16
     done
-    for seed in 8 9 10; do
+    for seed in 8 9 10 11; do
         SCORE_LOOP=explain run bash scripts/score-hidden-effects.sh "$d/gen$seed" "$E" | tail -16
     done
     SCORE_LOOP=explain run bash scripts/score-hidden-effects.sh ../shared/data/hidden-effects-dev-v2 "$E" | tail -16
