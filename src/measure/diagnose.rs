@@ -91,8 +91,9 @@ pub struct Diagnosis {
     pub top: Option<String>,
     /// A sentence for the user.
     pub verdict: String,
-    /// When a pair of two other effects beat every pair with the single-effect ranking's
-    /// pick ([`crate::measure::lookahead`]): which effect it named first instead.
+    /// When a pair of two other effects beat the single-effect ranking's pick alone and
+    /// every pair with it ([`crate::measure::lookahead`]): which effect it named first
+    /// instead.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub pair: Option<PairChoice>,
     /// Number of energy bins (regime-split windows).
