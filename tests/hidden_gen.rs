@@ -3,6 +3,8 @@
 //! against the answer keys, determinism per seed) run as part of the test suite. Skips with a
 //! message when no `python3` is on the PATH.
 
+mod common;
+
 use std::path::Path;
 use std::process::Command;
 
@@ -69,24 +71,14 @@ fn the_loop_finds_both_effects_that_a_general_road_load_would_absorb() {
     let tmp = tempfile::tempdir().unwrap();
     write_generator_case(&mut py, tmp.path(), 9, 14, "aux+crr_speed");
     let case = tmp.path().join("case_014");
-    let trips: Vec<_> = (1..=4)
-        .map(|i| case.join(format!("trip_0{i}.csv")))
-        .collect();
-    let out = Command::new(env!("CARGO_BIN_EXE_ecotwin"))
-        .args(["explain", "--vehicle"])
-        .arg(case.join("vehicle.json"))
-        .arg("--telemetry")
-        .args(&trips)
-        .args(["--max-steps", "3", "--json", "--out"])
-        .arg(tmp.path().join("explained.toml"))
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let x: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let at = |name: String| case.join(name).display().to_string();
+    let trips: Vec<String> = (1..=4).map(|i| at(format!("trip_0{i}.csv"))).collect();
+    let (vehicle, out) = (at("vehicle.json".into()), at("explained.toml".into()));
+    let mut args = vec!["explain", "--vehicle", &vehicle, "--telemetry"];
+    args.extend(trips.iter().map(String::as_str));
+    args.extend(["--max-steps", "3", "--json", "--out", &out]);
+    let stdout = common::ecotwin_ok(&args);
+    let x: serde_json::Value = serde_json::from_str(&stdout).unwrap();
     let steps = x["steps"].as_array().unwrap();
     let names: Vec<&str> = steps
         .iter()
