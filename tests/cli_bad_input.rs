@@ -90,6 +90,25 @@ fn negative_mass() {
     );
 }
 
+/// A standby current beyond what a car's electronics draw (5 A) is refused by key and range.
+#[test]
+fn standby_current_out_of_range() {
+    let c = Case::new();
+    let f = c.file(
+        "car.toml",
+        &sem_uc().replacen(
+            "[controller]\n",
+            "[controller]\nstandby_current_a = 7.0\n",
+            1,
+        ),
+    );
+    let e = c.fails(&["--vehicle", p(&f)]);
+    assert!(
+        e.contains("car.toml") && e.contains("`standby_current_a` = 7") && e.contains("in [0, 5]"),
+        "{e}"
+    );
+}
+
 #[test]
 fn non_monotonic_distance() {
     let c = Case::new();

@@ -623,6 +623,7 @@ fn backward_sem(
         l.add(Flow::Drivetrain, p.gear_w * dt);
         l.add(Flow::Controller, p.controller_w * dt);
         l.add(Flow::Brake, p.brake_w * dt);
+        l.add(Flow::Aux, p.aux_w * dt); // the standby draw (docs/model.md §4)
         let (p_batt, ib, vb) = (p.battery_w, p.battery_current_a, p.battery_voltage_v);
         let grade_work = p.climb_w * dt;
         let road_load = p.road;

@@ -145,6 +145,7 @@ impl<'a> Sim<'a> {
         rates.set(Flow::MotorNoLoad, ds.no_load_w);
         rates.set(Flow::Controller, ds.controller_w);
         rates.set(Flow::BatteryInternal, ds.battery_internal_w);
+        rates.set(Flow::Aux, ds.standby_w);
         let b = &self.car.battery;
         Stage {
             a,
@@ -157,8 +158,11 @@ impl<'a> Sim<'a> {
         }
     }
 
+    /// A stage with the rotor overrunning: the road loads, and the pack's standby draw
+    /// ([`SemCar::standby`]); the free rotor's own draw is integrated in closed form by
+    /// [`Sim::attempt_free`].
     #[inline]
-    fn eval_free(&self, s: f64, v: f64, v_rc: f64) -> Stage {
+    fn eval_free(&self, s: f64, v: f64, soc: f64, v_rc: f64) -> Stage {
         let tp = self.track.at(s);
         let road = self
             .car
@@ -170,12 +174,19 @@ impl<'a> Sim<'a> {
         }
         let mut rates = Ledger::default();
         self.road_rates(v, &road, &mut rates);
+        let sb = self.car.standby(soc, v_rc);
+        rates.set(Flow::Aux, sb.power_w);
+        rates.set(Flow::BatteryTerminal, sb.power_w);
+        rates.set(Flow::BatteryChemical, sb.chemical_w);
+        rates.set(Flow::BatteryInternal, sb.chemical_w - sb.power_w);
+        let b = &self.car.battery;
         Stage {
             a,
             road,
             tp,
             rates,
-            vrc_rate: self.car.battery.v_rc_rate_v_per_s(0.0, v_rc),
+            soc_rate: b.soc_rate_per_s(sb.current_a),
+            vrc_rate: b.v_rc_rate_v_per_s(sb.current_a, v_rc),
             ..Default::default()
         }
     }
@@ -284,12 +295,20 @@ impl<'a> Sim<'a> {
         let mut catch_frac = None;
         let s1 = st.s + dt * st.v;
         let v1 = (st.v + dt * k1.a).max(0.0);
-        let k2 = self.eval_free(s1, v1, st.v_rc);
+        let k2 = self.eval_free(
+            s1,
+            v1,
+            st.soc + dt * k1.soc_rate,
+            st.v_rc + dt * k1.vrc_rate,
+        );
         let mut new = *st;
         new.t = st.t + dt;
         new.s = st.s + 0.5 * dt * (st.v + v1);
         new.v = st.v + 0.5 * dt * (k1.a + k2.a);
+        // road loads and the standby draw by Heun's rule; the rotor's draw is added below
         new.ledger.add_trapezoid(&k1.rates, &k2.rates, dt);
+        new.soc = st.soc + 0.5 * dt * (k1.soc_rate + k2.soc_rate);
+        let i_s = car.standby_current_a;
         let mut event_frac = self.motion_event(st, &new, s_limit);
         // the rotor, in closed form, with the throttle at mid-step
         let h = seg.throttle(st.t + 0.5 * dt, st.s + 0.5 * dt * st.v);
@@ -350,9 +369,7 @@ impl<'a> Sim<'a> {
         let m = &car.motor;
         let copper = n * m.resistance_ohm * r.int_current_sq;
         let e_in = copper + n * m.torque_constant_nm_per_a * r.int_omega_current;
-        let mut max_ib = 0.0;
-        let (mut charge_as, mut charge_sq_a2s) = (0.0, 0.0);
-        if e_in > 0.0 {
+        let (max_ib, charge_as, charge_sq_a2s) = if e_in > 0.0 {
             let i_mean = r.int_current / r.duration_s;
             let eta = car.controller.efficiency(i_mean, h);
             let e_term = e_in / eta;
@@ -365,23 +382,29 @@ impl<'a> Sim<'a> {
             l.add(Flow::BatteryTerminal, e_term);
             l.add(Flow::BatteryChemical, e_chem);
             l.add(Flow::BatteryInternal, e_chem - e_term);
-            new.soc = st.soc + car.battery.soc_rate_per_s(q / r.duration_s) * r.duration_s;
+            new.soc += car.battery.soc_rate_per_s(q / r.duration_s) * r.duration_s;
             let ib_mean = q / r.duration_s;
-            new.v_rc = st.v_rc + r.duration_s * car.battery.v_rc_rate_v_per_s(ib_mean, st.v_rc);
-            new.last_ib = ib_mean;
-            charge_as = q;
-            charge_sq_a2s = q * ib_mean;
+            new.v_rc =
+                st.v_rc + r.duration_s * car.battery.v_rc_rate_v_per_s(ib_mean + i_s, st.v_rc);
+            new.last_ib = ib_mean + i_s;
             // the peak current of a driven rotor is at its lowest speed (the start of the
             // interval), bounded by the controller's limit; battery side from the power
             let w_low = st.rotor_rad_s.min(r.omega_end_rad_s);
             let i_peak = line.map_or(0.0, |l| l.current_a(w_low));
-            max_ib = n * m.terminal_voltage_v(i_peak, w_low) * i_peak / eta / vb;
+            let peak = n * m.terminal_voltage_v(i_peak, w_low) * i_peak / eta / vb;
+            // ∫(I_b + I_s) dt and ∫(I_b + I_s)² dt, with I_b at its mean for the cross term
+            (
+                peak + i_s,
+                q + i_s * dt,
+                q * ib_mean + 2.0 * i_s * q + i_s * i_s * dt,
+            )
         } else {
             new.ledger
                 .add(Flow::MotorNoLoad, n * m.friction_torque_nm() * r.int_omega);
             new.v_rc = st.v_rc + dt * k1.vrc_rate;
-            new.last_ib = 0.0;
-        }
+            new.last_ib = i_s;
+            (i_s, i_s * dt, i_s * i_s * dt)
+        };
         Attempt {
             new,
             end_torque_nm: 0.0,
@@ -542,12 +565,11 @@ pub(super) fn run<S: ThrottleSource + ?Sized>(
                 // the car brakes to rest here, waits, and starts again from rest
                 let ke = car.kinetic_energy_j(st.v, st.rotor_rad_s);
                 st.ledger.add(Flow::Brake, ke);
-                st.t += stop.time_cost_s(st.v);
-                st.v_rc = car.battery.rested_v_rc(st.v_rc, stop.time_cost_s(st.v));
+                let wait_s = stop.time_cost_s(st.v);
+                wait_on_standby(car, &mut st, wait_s);
                 st.v = 0.0;
                 st.rotor_rad_s = 0.0;
                 st.engaged = true;
-                st.last_ib = 0.0;
                 next_stop += 1;
                 if opts.record_trace {
                     let seg = runner.segment(&observe(&st), TOL_M);
@@ -598,7 +620,7 @@ pub(super) fn run<S: ThrottleSource + ?Sized>(
         let k1 = if st.engaged {
             sim.eval_engaged(&seg, st.t, st.s, st.v, st.soc, st.v_rc)
         } else {
-            sim.eval_free(st.s, st.v, st.v_rc)
+            sim.eval_free(st.s, st.v, st.soc, st.v_rc)
         };
         if st.engaged && (k1.ds.motor_torque_nm <= 0.0 || k1.ds.drive_force_n <= 0.0) {
             // the freewheel overruns from here on
@@ -668,7 +690,7 @@ pub(super) fn run<S: ThrottleSource + ?Sized>(
             let k = if st.engaged {
                 sim.eval_engaged(&seg_now, st.t, st.s, st.v, st.soc, st.v_rc)
             } else {
-                let mut k = sim.eval_free(st.s, st.v, st.v_rc);
+                let mut k = sim.eval_free(st.s, st.v, st.soc, st.v_rc);
                 k.ds.throttle = seg_now.throttle(st.t, st.s);
                 k.ds.duty = car.controller.duty(k.ds.throttle);
                 k.ds.motor_speed_rad_s = st.rotor_rad_s;
@@ -687,7 +709,7 @@ pub(super) fn run<S: ThrottleSource + ?Sized>(
                     .map_or(0.0, |l| l.current_a(st.rotor_rad_s));
                 let eta = car.controller.efficiency(i_m, h_step);
                 let duty = car.controller.duty(h_step);
-                let i_b = car.motor_count() * duty * i_m / eta;
+                let i_b = car.motor_count() * duty * i_m / eta + car.standby_current_a;
                 k.ds.motor_current_a = i_m;
                 k.ds.controller_efficiency = eta;
                 k.ds.battery_current_a = i_b;
@@ -790,9 +812,26 @@ fn brake_to(car: &SemCar, st: &mut State, cap_mps: f64) {
     let ke = car.kinetic_energy_j(st.v, st.rotor_rad_s);
     st.v = cap;
     st.engaged = false;
-    st.last_ib = 0.0;
+    st.last_ib = car.standby_current_a;
     st.ledger
         .add(Flow::Brake, ke - car.kinetic_energy_j(st.v, st.rotor_rad_s));
+}
+
+/// The car stands for `wait_s` with only the standby current I_s flowing (a lap stop):
+/// the pack gives E_term = V_b·I_s·t (booked as `aux`) and E_chem = OCV·I_s·t, the SoC falls
+/// by I_s·t/(3600·N_p·Q) and the RC voltage relaxes towards R_1·I_s/N_p (exactly, at the
+/// voltage of the stop's start).
+fn wait_on_standby(car: &SemCar, st: &mut State, wait_s: f64) {
+    let sb = car.standby(st.soc, st.v_rc);
+    st.ledger.add(Flow::Aux, sb.power_w * wait_s);
+    st.ledger.add(Flow::BatteryTerminal, sb.power_w * wait_s);
+    st.ledger.add(Flow::BatteryChemical, sb.chemical_w * wait_s);
+    st.ledger
+        .add(Flow::BatteryInternal, (sb.chemical_w - sb.power_w) * wait_s);
+    st.soc += car.battery.soc_rate_per_s(sb.current_a) * wait_s;
+    st.v_rc = car.battery.v_rc_after(st.v_rc, sb.current_a, wait_s);
+    st.t += wait_s;
+    st.last_ib = sb.current_a;
 }
 
 fn row(sim: &Sim, st: &State, k: &Stage, a: f64) -> TraceRow {

@@ -326,6 +326,29 @@ impl Battery {
         }
     }
 
+    /// The Thevenin equivalent that a load sees when a constant standing current I_s (the
+    /// car's electronics, [`crate::vehicle::ControllerParams::standby_current_a`]) is drawn
+    /// beside it: the pack current is I = I_load + I_s, so
+    ///
+    /// ```text
+    /// V = e − r·(I_load + I_s) = (e − r·I_s) − r·I_load      e' = e − r·I_s, same r
+    /// ```
+    ///
+    /// `load_current_guess_a` is the load's share (the voltage map's chord resistance is
+    /// taken at the pack current). With I_s = 0 this is [`Battery::thevenin`].
+    #[inline]
+    pub fn thevenin_beside(
+        &self,
+        soc: f64,
+        v_rc_cell: f64,
+        load_current_guess_a: f64,
+        standing_a: f64,
+    ) -> PackThevenin {
+        let mut th = self.thevenin(soc, v_rc_cell, load_current_guess_a + standing_a);
+        th.source_v -= th.resistance_ohm * standing_a;
+        th
+    }
+
     /// dSoC/dt [1/s] at pack current `pack_current_a`.
     #[inline]
     pub fn soc_rate_per_s(&self, pack_current_a: f64) -> f64 {
@@ -345,8 +368,19 @@ impl Battery {
     /// v_RC·e^(−dt/(R_1·C_1)) [V].
     #[inline]
     pub fn rested_v_rc(&self, v_rc_cell: f64, dt_s: f64) -> f64 {
+        self.v_rc_after(v_rc_cell, 0.0, dt_s)
+    }
+
+    /// The RC voltage of one cell after `dt_s` at a constant pack current `pack_current_a`,
+    /// the exact solution of dv/dt = I/(N_p·C_1) − v/(R_1·C_1):
+    /// v_ss + (v_RC − v_ss)·e^(−dt/(R_1·C_1)) with v_ss = R_1·I/N_p [V].
+    #[inline]
+    pub fn v_rc_after(&self, v_rc_cell: f64, pack_current_a: f64, dt_s: f64) -> f64 {
         match self.rc {
-            Some((r1, c1)) => v_rc_cell * (-dt_s / (r1 * c1)).exp(),
+            Some((r1, c1)) => {
+                let v_ss = r1 * pack_current_a / self.parallel_cells;
+                v_ss + (v_rc_cell - v_ss) * (-dt_s / (r1 * c1)).exp()
+            }
             None => v_rc_cell,
         }
     }
@@ -366,9 +400,25 @@ impl Battery {
     /// Pack current [A] that delivers terminal power `power_w` (solves (e − r·I)·I = P);
     /// `None` when the pack cannot deliver that power.
     pub fn current_for_power_a(&self, soc: f64, v_rc_cell: f64, power_w: f64) -> Option<f64> {
-        let mut i = power_w / self.thevenin(soc, v_rc_cell, 0.0).source_v;
+        self.load_current_for_power_a(soc, v_rc_cell, power_w, 0.0)
+    }
+
+    /// The current [A] of a load that takes terminal power `power_w` beside a standing
+    /// current `standing_a`: (e' − r·I)·I = P with the e' of [`Battery::thevenin_beside`]
+    /// (the pack current is I + I_s); `None` when the pack cannot deliver that power.
+    pub fn load_current_for_power_a(
+        &self,
+        soc: f64,
+        v_rc_cell: f64,
+        power_w: f64,
+        standing_a: f64,
+    ) -> Option<f64> {
+        let mut i = power_w
+            / self
+                .thevenin_beside(soc, v_rc_cell, 0.0, standing_a)
+                .source_v;
         for _ in 0..3 {
-            let th = self.thevenin(soc, v_rc_cell, i);
+            let th = self.thevenin_beside(soc, v_rc_cell, i, standing_a);
             let (e, r) = (th.source_v, th.resistance_ohm);
             if r <= 0.0 {
                 i = power_w / e;

@@ -52,6 +52,17 @@ pub struct ControllerParams {
     pub max_current_a: Option<f64>,
     /// η(I_load, throttle).
     pub map: EfficiencyMap,
+    /// Standby current [A]: what the controller's logic, the data logger and the car's
+    /// other electronics draw from the pack whenever the car is switched on, whatever the
+    /// throttle (docs/model.md §4, "Standby draw"). 0 (the default) when not measured; a
+    /// car's own value comes from a log at standstill or from `ecotwin calibrate --mode
+    /// forward --params …,standby_current_a`.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub standby_current_a: f64,
+}
+
+fn is_zero(x: &f64) -> bool {
+    *x == 0.0
 }
 
 /// Validated controller ready for the simulation.
@@ -71,6 +82,8 @@ impl Controller {
         if let Some(i) = p.max_current_a {
             check_range(&c, "max_current_a", i, 0.1, 10_000.0)?;
         }
+        // from none to a few lamps and a radio on a 48 V pack
+        check_range(&c, "standby_current_a", p.standby_current_a, 0.0, 5.0)?;
         for (i, &h) in p.map.throttle.iter().enumerate() {
             if !(0.0..=1.0).contains(&h) {
                 return Err(Error::InvalidTable {

@@ -64,6 +64,9 @@ pub struct SemCar {
     pub battery: Battery,
     /// G / r [rad/m]: motor speed per unit of vehicle speed.
     pub motor_rad_per_m: f64,
+    /// Standby current I_s drawn beside the motors whenever the car is on [A]
+    /// (`controller.standby_current_a`).
+    pub standby_current_a: f64,
     /// Controller efficiency at the motor's no-load current, by throttle (the map's column
     /// used by [`SemCar::driven_line`], tabulated once).
     idle_efficiency: crate::table::Table1,
@@ -83,10 +86,13 @@ pub struct DriveState {
     /// Tractive force at the wheels [N].
     pub drive_force_n: f64,
     pub controller_efficiency: f64,
+    /// Pack current [A]: the controller's draw plus the standby current I_s.
     pub battery_current_a: f64,
     pub battery_voltage_v: f64,
-    /// Battery terminal power [W].
+    /// Battery terminal power [W] (the standby draw's share included).
     pub battery_power_w: f64,
+    /// Standby draw V_b·I_s [W] (booked as `aux`).
+    pub standby_w: f64,
     /// Pack chemical power OCV·I [W].
     pub chemical_power_w: f64,
     /// Copper loss of all motors [W].
@@ -104,6 +110,17 @@ pub struct DriveState {
     pub voltage_limited: bool,
     /// The controller's current limit holds the armature current at I_lim.
     pub current_limited: bool,
+}
+
+/// The pack while only the standby current flows, from [`SemCar::standby`].
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Standby {
+    /// Pack current I_s [A], terminal voltage [V], terminal power V_b·I_s [W] and chemical
+    /// power OCV·I_s [W].
+    pub current_a: f64,
+    pub voltage_v: f64,
+    pub power_w: f64,
+    pub chemical_w: f64,
 }
 
 /// Result of integrating one free (overrunning) rotor over an interval.
@@ -155,9 +172,10 @@ pub struct SemIntervalPower {
     pub gear_w: f64,
     pub controller_w: f64,
     pub brake_w: f64,
-    /// Auxiliary (idle, logged) power drawn from the pack [W].
+    /// Auxiliary power drawn from the pack [W]: logged and effect loads, and the standby
+    /// draw V_b·I_s.
     pub aux_w: f64,
-    /// Battery terminal power, current and voltage.
+    /// Battery terminal power, current and voltage (the pack's: standby included).
     pub battery_w: f64,
     pub battery_current_a: f64,
     pub battery_voltage_v: f64,
@@ -177,7 +195,8 @@ impl SemCar {
     ///                P_m = n·V_m·I_m;  3×: h = min(1, V_m/(V_b·d_max)), η = η(I_m, h),
     ///                P_b = P_m/η, I_b from (E − r_b·I_b)·I_b = P_b
     /// else:          freewheeling, −F·Δs to the brake
-    /// P_batt = P_b + P_aux + P_known + ΔP_aux
+    /// P_load = P_b + P_known + ΔP_aux,  I_load from (E − r_b·(I_load + I_s))·I_load = P_load
+    /// I_batt = I_load + I_s,  P_batt = P_load + V_b·I_s       (I_s: standby current)
     /// ```
     pub fn interval_power(
         &self,
@@ -208,6 +227,7 @@ impl SemCar {
             road.rolling_n + road.aero_n + road.cornering_n + inertia_n + adj.force_n + climb_n;
         let aux_w = iv.known_aux_w + adj.aux_w;
         let b = &self.battery;
+        let i_s = self.standby_current_a;
         let (soc, v_rc) = (pack.soc, pack.v_rc_v);
         let mut out = SemIntervalPower {
             road,
@@ -235,14 +255,14 @@ impl SemCar {
             for _ in 0..3 {
                 h = (vm / vb / self.controller.duty_max).min(1.0);
                 p_b = p_m / self.controller.efficiency(i, h);
-                let ib = match b.current_for_power_a(soc, v_rc, p_b + aux_w) {
+                let ib = match b.load_current_for_power_a(soc, v_rc, p_b + aux_w, i_s) {
                     Some(ib) => ib,
                     None => {
                         out.undeliverable = true;
                         (p_b + aux_w) / vb
                     }
                 };
-                vb = b.terminal_voltage_v(soc, v_rc, ib);
+                vb = b.terminal_voltage_v(soc, v_rc, ib + i_s);
             }
             out.over_throttle = vm > vb * self.controller.duty_max * (1.0 + 1e-9);
             out.throttle = h;
@@ -265,16 +285,19 @@ impl SemCar {
         let ib = if out.battery_w == 0.0 {
             0.0
         } else {
-            match b.current_for_power_a(soc, v_rc, out.battery_w) {
+            match b.load_current_for_power_a(soc, v_rc, out.battery_w, i_s) {
                 Some(ib) => ib,
                 None => {
                     out.undeliverable = true;
-                    out.battery_w / b.thevenin(soc, v_rc, 0.0).source_v
+                    out.battery_w / b.thevenin_beside(soc, v_rc, 0.0, i_s).source_v
                 }
             }
         };
-        out.battery_current_a = ib;
-        out.battery_voltage_v = b.terminal_voltage_v(soc, v_rc, ib);
+        out.battery_current_a = ib + i_s;
+        out.battery_voltage_v = b.terminal_voltage_v(soc, v_rc, ib + i_s);
+        let standby_w = out.battery_voltage_v * i_s;
+        out.aux_w += standby_w;
+        out.battery_w += standby_w;
         out
     }
 
@@ -329,6 +352,7 @@ impl SemCar {
             controller,
             battery,
             motor_rad_per_m,
+            standby_current_a: params.controller.standby_current_a,
             idle_efficiency,
             params,
         })
@@ -378,17 +402,11 @@ impl SemCar {
         let (current, ib, vb, eta, th) = match m.model {
             MotorModel::Electrical => {
                 if duty <= 0.0 {
-                    (
-                        0.0,
-                        0.0,
-                        self.battery.terminal_voltage_v(soc, v_rc, 0.0),
-                        1.0,
-                        self.battery.thevenin(soc, v_rc, 0.0),
-                    )
+                    (0.0, 0.0, 0.0, 1.0, self.drive_pack(soc, v_rc, 0.0))
                 } else {
                     // fixed point on η(I); the voltage map's chord resistance also depends on I
                     let k = m.torque_constant_nm_per_a;
-                    let mut th = self.battery.thevenin(soc, v_rc, 0.0);
+                    let mut th = self.drive_pack(soc, v_rc, 0.0);
                     let solve = |th: &crate::vehicle::battery::PackThevenin, eta: f64| {
                         ((duty * th.source_v - k * omega)
                             / (m.resistance_ohm + n * duty * duty * th.resistance_ohm / eta))
@@ -399,7 +417,7 @@ impl SemCar {
                     let i0 = solve(&th, 0.97);
                     let eta = self.controller.efficiency(i0, throttle);
                     if self.battery.has_voltage_map() {
-                        th = self.battery.thevenin(soc, v_rc, n * duty * i0 / eta);
+                        th = self.drive_pack(soc, v_rc, n * duty * i0 / eta);
                     }
                     let i = solve(&th, eta);
                     if i > self.controller.max_current_a {
@@ -426,11 +444,7 @@ impl SemCar {
                     } else {
                         t
                     };
-                    let th = self.battery.thevenin(soc, v_rc, 0.0);
-                    let vb = self.battery.terminal_voltage_v(soc, v_rc, 0.0);
-                    st.battery_voltage_v = vb;
-                    let _ = th;
-                    return st;
+                    return self.with_standby(st, soc, v_rc);
                 }
                 let mut i = m.current_from_torque_a(t);
                 if i > self.controller.max_current_a {
@@ -440,14 +454,18 @@ impl SemCar {
                 let p_motor = n * m.terminal_voltage_v(i, omega) * i;
                 let eta = self.controller.efficiency(i, throttle);
                 let p_batt = p_motor / eta;
-                let ib = match self.battery.current_for_power_a(soc, v_rc, p_batt) {
+                let i_s = self.standby_current_a;
+                let ib = match self
+                    .battery
+                    .load_current_for_power_a(soc, v_rc, p_batt, i_s)
+                {
                     Some(ib) => ib,
                     None => {
                         st.voltage_limited = true;
-                        p_batt / self.battery.thevenin(soc, v_rc, 0.0).source_v
+                        p_batt / self.drive_pack(soc, v_rc, 0.0).source_v
                     }
                 };
-                let th = self.battery.thevenin(soc, v_rc, ib);
+                let th = self.drive_pack(soc, v_rc, ib);
                 let vb = if ib > 0.0 { p_batt / ib } else { th.source_v };
                 let duty = m.terminal_voltage_v(i, omega) / vb;
                 st.voltage_limited |= duty > 1.0;
@@ -465,21 +483,67 @@ impl SemCar {
         st.battery_voltage_v = vb;
         if current <= 0.0 || torque <= 0.0 {
             // the freewheel will overrun; the caller switches mode
-            return st;
+            return self.with_standby(st, soc, v_rc);
         }
         let g = self.transmission.ratio();
         let eta_g = self.transmission.efficiency;
         st.drive_force_n = n * torque * g * eta_g / self.body.wheel_radius_m;
         st.controller_efficiency = eta;
-        st.battery_current_a = ib;
+        let i_pack = ib + self.standby_current_a;
+        st.battery_current_a = i_pack;
         let p_motor = n * m.terminal_voltage_v(current, omega) * current;
-        st.battery_power_w = p_motor / eta;
-        st.chemical_power_w = th.ocv_v * ib;
+        let p_drive = p_motor / eta;
+        st.standby_w = vb * self.standby_current_a;
+        st.battery_power_w = p_drive + st.standby_w;
+        st.chemical_power_w = th.ocv_v * i_pack;
         st.copper_w = n * m.resistance_ohm * current * current;
         st.no_load_w = n * m.friction_torque_nm() * omega;
         st.gear_w = n * torque * omega * (1.0 - eta_g);
-        st.controller_w = st.battery_power_w - p_motor;
+        st.controller_w = p_drive - p_motor;
         st.battery_internal_w = st.chemical_power_w - st.battery_power_w;
+        st
+    }
+
+    /// The pack as the controller sees it beside the standby current I_s
+    /// ([`Battery::thevenin_beside`]); `drive_guess_a` is the controller's draw.
+    #[inline]
+    pub fn drive_pack(
+        &self,
+        soc: f64,
+        v_rc: f64,
+        drive_guess_a: f64,
+    ) -> crate::vehicle::battery::PackThevenin {
+        self.battery
+            .thevenin_beside(soc, v_rc, drive_guess_a, self.standby_current_a)
+    }
+
+    /// The pack when the controller draws nothing and only the standby current I_s flows:
+    /// I_b = I_s, V_b = E − r_b·I_s, P_b = V_b·I_s (booked as `aux`), P_chem = OCV·I_s
+    /// [W] (zero when I_s = 0).
+    #[inline]
+    pub fn standby(&self, soc: f64, v_rc: f64) -> Standby {
+        let i_s = self.standby_current_a;
+        let ocv_v = self.battery.thevenin(soc, v_rc, i_s).ocv_v;
+        let voltage_v = self.battery.terminal_voltage_v(soc, v_rc, i_s);
+        Standby {
+            current_a: i_s,
+            voltage_v,
+            power_w: voltage_v * i_s,
+            chemical_w: ocv_v * i_s,
+        }
+    }
+
+    /// `st` (no current through the controller) with the standby draw's pack current,
+    /// voltage and powers.
+    #[inline]
+    fn with_standby(&self, mut st: DriveState, soc: f64, v_rc: f64) -> DriveState {
+        let sb = self.standby(soc, v_rc);
+        st.battery_current_a = sb.current_a;
+        st.battery_voltage_v = sb.voltage_v;
+        st.standby_w = sb.power_w;
+        st.battery_power_w = sb.power_w;
+        st.chemical_power_w = sb.chemical_w;
+        st.battery_internal_w = sb.chemical_w - sb.power_w;
         st
     }
 
@@ -526,7 +590,7 @@ impl SemCar {
             return None;
         }
         let d = self.controller.duty(t);
-        let th = self.battery.thevenin(soc, v_rc, 0.0);
+        let th = self.drive_pack(soc, v_rc, 0.0);
         let eta = self.idle_efficiency.eval(t);
         let series = self.motor_count() * d * d * th.resistance_ohm / eta;
         let m = &self.motor;

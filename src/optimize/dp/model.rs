@@ -17,7 +17,8 @@
 //! [`crate::vehicle::body::Body::road_load`] or [`SimpleEv::road_forces_n`], at the track's
 //! grade and curvature ([`Track::at`]).
 //!
-//! **Controls.** The SEM car coasts on its freewheels (throttle 0, free mass, no current) or
+//! **Controls.** The SEM car coasts on its freewheels (throttle 0, free mass, only the
+//! standby current of its electronics, [`SemCar::standby`]) or
 //! drives at a throttle level h with the freewheels engaged. A level at which the motor
 //! cannot drive the wheel at v0 or v1 is left out: the forward simulation would let the
 //! freewheel overrun and spin the free rotor at no load, which costs energy and gives
@@ -174,6 +175,11 @@ impl<'a> Plant<'a> {
     /// resisting force there.
     fn point(&self, control: Control, v: f64, road_n: f64, b: BatteryState) -> Point {
         match (self, control) {
+            // coasting, the SEM car's pack still feeds the standby draw
+            (Plant::Sem(c), Control::Coast) => {
+                let sb = c.standby(b.soc, b.v_rc);
+                Some((0.0, sb.power_w, sb.current_a))
+            }
             (_, Control::Coast) => Some((0.0, 0.0, 0.0)),
             (Plant::Sem(c), Control::Throttle(h)) => {
                 let ds = c.engaged(h, v, b.soc, b.v_rc);
@@ -427,6 +433,15 @@ impl<'a> Plant<'a> {
         BatteryState {
             soc: b.soc + 0.5 * dt * (bat.soc_rate_per_s(i0) + bat.soc_rate_per_s(i1)),
             v_rc: b.v_rc + 0.5 * dt * (k1 + k2),
+        }
+    }
+
+    /// Terminal power of the SEM car's standby draw at battery state `b`
+    /// ([`SemCar::standby`]; 0 for a simple EV) [W]: what a stop at rest costs per second.
+    pub fn standby_w(&self, b: BatteryState) -> f64 {
+        match self {
+            Plant::Sem(c) => c.standby(b.soc, b.v_rc).power_w,
+            Plant::Simple(_) => 0.0,
         }
     }
 

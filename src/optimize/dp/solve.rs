@@ -94,6 +94,9 @@ pub struct Tables {
     pub final_speed_min_mps: f64,
     /// Stops: (node, the stop rule) where the car brakes to rest and starts again.
     pub stops: Vec<(usize, crate::sim::LapStop)>,
+    /// Terminal power of the standby draw while the car stands at a stop [W]
+    /// ([`Plant::standby_w`] at the start's battery state; 0 for a simple EV).
+    pub standby_w: f64,
 }
 
 impl Tables {
@@ -249,6 +252,12 @@ pub fn build_tables(
         spin,
         final_speed_min_mps: 0.0,
         stops: Vec::new(),
+        standby_w: model.plant.standby_w(
+            battery
+                .first()
+                .copied()
+                .unwrap_or(model.plant.initial_battery()),
+        ),
     }
 }
 
@@ -363,12 +372,13 @@ pub fn backward(tab: &Tables, lambda: f64) -> Value {
                 *out_coast = best_c;
             });
         if let Some((_, stop)) = tab.stops.iter().find(|(node, _)| *node == k) {
-            // arriving at v: stop (λ·time), then leave from rest with the motors engaged
+            // arriving at v: stop ((λ + P_standby)·time), then leave from rest with the
+            // motors engaged
             let depart = v[2 * k * n];
             for m in 0..2 {
                 for i in 0..n {
                     v[(2 * k + m) * n + i] =
-                        lambda * stop.time_cost_s(i as f64 * g.dv_mps) + depart;
+                        (lambda + tab.standby_w) * stop.time_cost_s(i as f64 * g.dv_mps) + depart;
                 }
             }
         }
@@ -554,9 +564,14 @@ pub fn forward(
     let (mut energy, mut time, mut i_max) = (0.0, 0.0, 0.0f64);
     for k in 0..g.stages {
         if let Some((_, stop)) = tab.stops.iter().find(|(node, _)| *node == k) {
-            time += stop.time_cost_s(v);
+            let wait_s = stop.time_cost_s(v);
+            time += wait_s;
             if let Plant::Sem(car) = model.plant {
-                b.v_rc = car.battery.rested_v_rc(b.v_rc, stop.time_cost_s(v));
+                // standing on the standby draw, as the forward simulation books it
+                let sb = car.standby(b.soc, b.v_rc);
+                energy += sb.power_w * wait_s;
+                b.soc += car.battery.soc_rate_per_s(sb.current_a) * wait_s;
+                b.v_rc = car.battery.v_rc_after(b.v_rc, sb.current_a, wait_s);
             }
             v = 0.0;
             coasting = false;

@@ -208,11 +208,22 @@ pub fn solve(
         stage_energy(&mut p, &bound, &vars, start.c[k], k, ds);
     }
     if let Some(t) = time_limit {
-        p.le_zero(time.plus_constant(-t));
+        p.le_zero(time.clone().plus_constant(-t));
     }
     if let Plant::Simple(e) = plant {
         for k in 0..stages {
             p.cost(vars.d[k], e.aux_power_w * 2.0 * ds);
+        }
+    }
+    // the SEM car's standby draw over the whole run time, stops included, at no less than
+    // the cut-off voltage: P_sb ≥ N_s·u_cutoff·I_s, so the term stays a bound
+    let standby_floor_w = match plant {
+        Plant::Sem(c) => c.battery.series_cells * c.battery.cutoff_cell_v * c.standby_current_a,
+        Plant::Simple(_) => 0.0,
+    };
+    if standby_floor_w > 0.0 {
+        for &(j, a) in &time.terms {
+            p.cost(j, standby_floor_w * a);
         }
     }
     let sol = p.solve()?;
@@ -248,7 +259,7 @@ pub fn solve(
         distance_m: (0..=stages).map(|k| k as f64 * ds).collect(),
         speed_mps,
         force_n: vars.f.iter().map(|&j| sol.x[j]).collect(),
-        bound_j: sol.objective,
+        bound_j: sol.objective + standby_floor_w * time.constant,
         time_s,
         status: format!("{:?}", sol.status),
         iterations: sol.iterations,
