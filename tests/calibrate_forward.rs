@@ -55,6 +55,11 @@ fn test_day(dir: &Path) {
         "name = \"straight\"\nprofile_csv = \"straight.csv\"\nclosed_loop = false\nlap_length_m = 5000.0\nlaps = 1\nmin_average_speed_kmh = 5.0\nstanding_start = true\nfinal_stop = false\n",
     )
     .unwrap();
+    simulate_truth(dir);
+}
+
+/// The truth car's run of the reference strategy on the straight, written as `trace.csv`.
+fn simulate_truth(dir: &Path) {
     let o = ecotwin(
         dir,
         &[
@@ -148,6 +153,42 @@ fn a_forward_fit_recovers_the_car_and_the_fitted_file_is_used_everywhere() {
         text.contains("calibrated in forward mode (mass_kg, torque_constant_nm_per_a, crr)"),
         "{text}"
     );
+}
+
+/// A car whose electronics draw 0.15 A: the standby current is identified from the gliding
+/// rows (where it is the model's only current) and written, with the other parameters
+/// fitted around it; a file without the key keeps 0, so the fit has something to find.
+#[test]
+fn the_standby_current_is_identified_from_the_gliding_rows() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    test_day(d);
+    let truth = std::fs::read_to_string(d.join("truth.toml")).unwrap();
+    let with_standby = truth.replacen(
+        "[controller]\n",
+        "[controller]\nstandby_current_a = 0.15\n",
+        1,
+    );
+    assert_ne!(with_standby, truth);
+    std::fs::write(d.join("truth.toml"), with_standby).unwrap();
+    simulate_truth(d);
+    let fit = fit_json(d, "mass_kg,torque_constant_nm_per_a,crr,standby_current_a");
+    let p = param(&fit, "standby_current_a");
+    assert_eq!(p["written"], true, "{p}");
+    let v = p["value"].as_f64().unwrap();
+    assert!((v / 0.15 - 1.0).abs() < 0.01, "standby {v} A");
+    assert!(p["sd"].as_f64().unwrap() < 0.01, "{p}");
+    for (name, truth) in [("mass_kg", 187.0), ("crr", 0.0035)] {
+        let v = param(&fit, name)["value"].as_f64().unwrap();
+        assert!((v / truth - 1.0).abs() < 0.02, "{name}: {v} vs {truth}");
+    }
+    let text = std::fs::read_to_string(d.join("cal.toml")).unwrap();
+    let written: f64 = text
+        .lines()
+        .find_map(|l| l.strip_prefix("standby_current_a = "))
+        .and_then(|v| v.trim().parse().ok())
+        .unwrap_or_else(|| panic!("no standby_current_a in {text}"));
+    assert_eq!(written, v);
 }
 
 #[test]

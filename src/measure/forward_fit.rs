@@ -29,6 +29,7 @@ use serde::Serialize;
 use crate::error::{Error, Result};
 use crate::measure::fit::{fit_params, warnings_for, FitResult};
 use crate::measure::forward::{prepare_pieces, ForwardPiece};
+use crate::measure::forward_idle::{self, IdleEstimate, MIN_IDLE_ROWS};
 use crate::measure::telemetry::Telemetry;
 use crate::vehicle::{SemCar, SemCarParams};
 
@@ -63,10 +64,14 @@ pub enum ForwardParam {
     /// as `body.cornering_stiffness_n_per_rad` = 1/c; c = 0 is no cornering drag). Fitted
     /// as the compliance, in which the drag is linear, rather than the stiffness.
     CorneringDragPerN,
+    /// The standby current I_s [A] that the car's electronics draw from the pack whenever
+    /// it is on, at any throttle (written as `controller.standby_current_a`; docs/model.md
+    /// §4, "Standby draw"). Seen in the logged current while coasting and at rest.
+    StandbyCurrentA,
 }
 
 /// The parameters a user can name, in the order of this list.
-pub const ALL: [ForwardParam; 9] = [
+pub const ALL: [ForwardParam; 10] = [
     ForwardParam::MassKg,
     ForwardParam::TorqueConstantNmPerA,
     ForwardParam::GearRatio,
@@ -76,6 +81,7 @@ pub const ALL: [ForwardParam; 9] = [
     ForwardParam::CdaM2,
     ForwardParam::DrivetrainLossScale,
     ForwardParam::CorneringDragPerN,
+    ForwardParam::StandbyCurrentA,
 ];
 
 /// The default set: what a team is most often wrong about and what one session with
@@ -100,6 +106,7 @@ impl ForwardParam {
             ForwardParam::CdaM2 => "cda_m2",
             ForwardParam::DrivetrainLossScale => "drivetrain_loss_scale",
             ForwardParam::CorneringDragPerN => "cornering_drag_per_n",
+            ForwardParam::StandbyCurrentA => "standby_current_a",
         }
     }
 
@@ -127,6 +134,7 @@ impl ForwardParam {
             ForwardParam::CdaM2 => car.body.cda_m2,
             ForwardParam::DrivetrainLossScale => 1.0,
             ForwardParam::CorneringDragPerN => compliance(car.body.cornering_stiffness_n_per_rad),
+            ForwardParam::StandbyCurrentA => car.controller.standby_current_a,
         }
     }
 
@@ -135,7 +143,8 @@ impl ForwardParam {
     /// above the no-load current; the duty of a real chopper; C_rr from the lab value of
     /// eco-marathon tyres to a car tyre on gravel; C_d·A from a streamliner to an upright
     /// bicycle; a cornering compliance from none to a stiffness of 1 000 N/rad, under a
-    /// tenth of a car tyre's, the `cornering` effect's range).
+    /// tenth of a car tyre's, the `cornering` effect's range; a standby current within the
+    /// controller file's own range, 0 to 5 A).
     pub fn bounds(self, car: &SemCarParams) -> (f64, f64) {
         let v0 = self.value(car);
         match self {
@@ -147,16 +156,19 @@ impl ForwardParam {
             ForwardParam::CdaM2 => (0.02, 1.0),
             ForwardParam::DrivetrainLossScale => (0.2, 5.0),
             ForwardParam::CorneringDragPerN => (0.0, 1e-3),
+            ForwardParam::StandbyCurrentA => (0.0, 5.0),
         }
     }
 
     /// The solver's scale (θ/scale is of order one): the file's value, or for a compliance
-    /// the file has none of, that of a 10 000 N/rad car (the preset has 9 000).
+    /// the file has none of, that of a 10 000 N/rad car (the preset has 9 000), and for a
+    /// standby current 0.1 A (a logger and a controller's logic on a 48 V pack).
     fn scale(self, car: &SemCarParams) -> f64 {
         let v = self.value(car).abs();
         match self {
             _ if v > 0.0 => v,
             ForwardParam::CorneringDragPerN => 1e-4,
+            ForwardParam::StandbyCurrentA => 0.1,
             _ => 1.0,
         }
     }
@@ -181,6 +193,7 @@ fn apply(base: &SemCarParams, params: &[ForwardParam], x: &[f64]) -> SemCarParam
             ForwardParam::CorneringDragPerN => {
                 car.body.cornering_stiffness_n_per_rad = if v > 0.0 { 1.0 / v } else { 0.0 }
             }
+            ForwardParam::StandbyCurrentA => car.controller.standby_current_a = v.max(0.0),
         }
     }
     car.motor.torque_constant_nm_per_a *= gear_scale;
@@ -212,6 +225,8 @@ struct FitPiece {
     piece: ForwardPiece,
     /// Rows with the throttle open (> 2 %).
     driven: Vec<bool>,
+    /// Rows at zero throttle with zero-throttle neighbours ([`forward_idle::idle_rows`]).
+    idle: Vec<bool>,
     speed_mps: Vec<f64>,
     current_a: Option<Vec<f64>>,
 }
@@ -240,6 +255,19 @@ pub struct ForwardFitProblem {
     /// Noise scale of the logged speed [m/s] and current [A].
     pub sigma_speed_mps: f64,
     pub sigma_current_a: Option<f64>,
+    /// `standby_current_a` when it was asked for: identified from the idle rows before the
+    /// least-squares fit, which then runs on the other parameters with it in the car
+    /// (src/measure/forward_idle.rs).
+    standby: Option<StandbyFit>,
+}
+
+/// The standby current as identified, with the file's value and the place it was asked at.
+struct StandbyFit {
+    position: usize,
+    file_a: f64,
+    estimate: Option<IdleEstimate>,
+    /// Why it was not written, when it was not.
+    reason: Option<String>,
 }
 
 /// The robust noise scale of a logged channel from its second differences: for white noise
@@ -311,6 +339,14 @@ impl ForwardFitProblem {
         if params.is_empty() {
             return Err(Error::Simulation("forward fit: no parameter to fit".into()));
         }
+        let mut base = base.clone();
+        let mut params = params.to_vec();
+        let standby_at = params
+            .iter()
+            .position(|&p| p == ForwardParam::StandbyCurrentA);
+        if let Some(j) = standby_at {
+            params.remove(j);
+        }
         let mut pieces = Vec::new();
         for tel in logs {
             for piece in prepare_pieces(tel)? {
@@ -319,6 +355,10 @@ impl ForwardFitProblem {
                     driven: tel.throttle.as_ref().map_or(Vec::new(), |h| {
                         h[rows.clone()].iter().map(|&h| h > 0.02).collect()
                     }),
+                    idle: tel
+                        .throttle
+                        .as_ref()
+                        .map_or(Vec::new(), |h| forward_idle::idle_rows(&h[rows.clone()])),
                     speed_mps: tel.speed_mps[rows.clone()].to_vec(),
                     current_a: tel.battery_current_a.as_ref().map(|c| c[rows].to_vec()),
                     piece,
@@ -333,10 +373,39 @@ impl ForwardFitProblem {
             .flatten()
             .collect();
         let with_current = pieces.iter().all(|p| p.current_a.is_some());
+        let standby = standby_at.map(|position| {
+            let logged: Vec<(&[f64], &[bool])> = pieces
+                .iter()
+                .filter_map(|p| p.current_a.as_deref().map(|c| (c, p.idle.as_slice())))
+                .collect();
+            let estimate = forward_idle::estimate(&logged);
+            let file_a = base.controller.standby_current_a;
+            let (lo, hi) = ForwardParam::StandbyCurrentA.bounds(&base);
+            let reason = match estimate {
+                None => Some(format!(
+                    "not determined: fewer than {MIN_IDLE_ROWS} logged rows at zero throttle (with zero throttle either side), where the standby current is the model's only current; kept at the file's value"
+                )),
+                Some(e) if !(lo..=hi).contains(&e.current_a) => Some(format!(
+                    "the zero-throttle rows read {:.4} A, outside [{lo}, {hi}] A (a current sensor's offset?); kept at the file's value",
+                    e.current_a
+                )),
+                Some(e) => {
+                    base.controller.standby_current_a = e.current_a;
+                    None
+                }
+            };
+            StandbyFit {
+                position,
+                file_a,
+                estimate,
+                reason,
+            }
+        });
         Ok(ForwardFitProblem {
             loss: Loss::default(),
-            base: base.clone(),
-            params: params.to_vec(),
+            base,
+            params,
+            standby,
             sigma_speed_mps: noise_scale(&speeds),
             sigma_current_a: with_current.then(|| noise_scale(&currents)),
             pieces,
@@ -349,7 +418,8 @@ impl ForwardFitProblem {
         self
     }
 
-    /// The parameters of this problem.
+    /// The parameters of the least-squares fit (`standby_current_a`, when asked for, is
+    /// identified apart, from the idle rows).
     pub fn params(&self) -> &[ForwardParam] {
         &self.params
     }
@@ -381,9 +451,14 @@ impl ForwardFitProblem {
     /// without the Huber transformation (z) and with it (ψ(z)). A car the simulation refuses
     /// (or a non-finite row) gives large residuals, so the solver steps back.
     fn weighted_residuals(&self, x: &[f64]) -> (Vec<f64>, Vec<f64>) {
+        self.weighted_residuals_of(self.car(x))
+    }
+
+    /// [`ForwardFitProblem::weighted_residuals`] of a car built elsewhere.
+    fn weighted_residuals_of(&self, car: Result<SemCar>) -> (Vec<f64>, Vec<f64>) {
         let n = self.residual_count();
         let failed = || (vec![1e3; n], vec![1e3; n]);
-        let Ok(car) = self.car(x) else {
+        let Ok(car) = car else {
             return failed();
         };
         let mut z = Vec::with_capacity(n);
@@ -419,6 +494,20 @@ impl ForwardFitProblem {
     /// The solver's residuals: ψ of the weighted residuals.
     pub fn residuals(&self, x: &[f64]) -> Vec<f64> {
         self.weighted_residuals(x).1
+    }
+
+    /// Σψ² of the car file as given (its own standby current, whatever was identified).
+    fn file_cost(&self, x_file: &[f64]) -> f64 {
+        let mut file = apply(&self.base, &self.params, x_file);
+        if let Some(s) = &self.standby {
+            file.controller.standby_current_a = s.file_a;
+        }
+        let car = SemCar::new(file, "forward fit");
+        self.weighted_residuals_of(car)
+            .1
+            .iter()
+            .map(|r| r * r)
+            .sum()
     }
 
     /// √((1 + ρ)/(1 − ρ)) for the larger lag-1 autocorrelation ρ of the two channels'
@@ -596,8 +685,7 @@ fn rejection(round: &Round, names: &[&str], j: usize) -> Option<(f64, String)> {
 pub fn fit_forward(problem: &ForwardFitProblem, settings: &ForwardFitSettings) -> ForwardFit {
     let all = problem.params.clone();
     let x_file: Vec<f64> = all.iter().map(|p| p.value(&problem.base)).collect();
-    let cost = |x: &[f64]| problem.residuals(x).iter().map(|r| r * r).sum::<f64>();
-    let cost_before = cost(&x_file);
+    let cost_before = problem.file_cost(&x_file);
     let mut active: Vec<usize> = (0..all.len()).collect();
     let mut reasons: Vec<Option<String>> = vec![None; all.len()];
     let mut warnings = Vec::new();
@@ -718,7 +806,7 @@ fn finish(
         .filter(|&j| is_written(j))
         .map(|j| (all[j], x[j]))
         .collect();
-    let params = all
+    let mut params: Vec<FittedParam> = all
         .iter()
         .enumerate()
         .map(|(j, &p)| {
@@ -735,6 +823,27 @@ fn finish(
             }
         })
         .collect();
+    if let Some(sb) = &problem.standby {
+        let p = ForwardParam::StandbyCurrentA;
+        let (lower, upper) = p.bounds(&problem.base);
+        let written = sb.reason.is_none();
+        params.insert(
+            sb.position.min(params.len()),
+            FittedParam {
+                name: p.name(),
+                initial: sb.file_a,
+                value: problem.base.controller.standby_current_a,
+                sd: match (written, sb.estimate) {
+                    (true, Some(e)) => e.sd_a,
+                    _ => f64::NAN,
+                },
+                lower,
+                upper,
+                written,
+                reason: sb.reason.clone(),
+            },
+        );
+    }
     let cost_after = problem.residuals(&x).iter().map(|r| r * r).sum();
     ForwardFit {
         params,

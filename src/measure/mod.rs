@@ -167,6 +167,7 @@ pub mod fit;
 pub mod forward;
 pub mod forward_crossval;
 pub mod forward_fit;
+pub mod forward_idle;
 pub mod lap_compare;
 pub mod laps;
 pub mod lookahead;
