@@ -123,6 +123,9 @@ section_validation_rakata() {
     run "$E" calibrate --mode forward --vehicle sem-uc --mapping rakata-sem --telemetry "$D/datalog22nov.csv" --params mass_kg,torque_constant_nm_per_a,gear_ratio,max_current_a --out "$d/cal-gear.toml"
     run "$E" calibrate --mode forward --vehicle sem-uc --mapping rakata-sem --telemetry "$D/datalog22nov.csv" --params mass_kg,torque_constant_nm_per_a,max_current_a,crr,cornering_drag_per_n --out "$d/cal-corner.toml"
     run "$E" calibrate --mode forward --vehicle sem-uc --mapping rakata-sem --telemetry "$D/datalog22nov.csv" --loss huber --out "$d/cal-huber.toml"
+    # the standby draw, identified from the zero-throttle rows, with the default four
+    run "$E" calibrate --mode forward --vehicle sem-uc --mapping rakata-sem --telemetry "$D/datalog22nov.csv" --params mass_kg,torque_constant_nm_per_a,max_current_a,crr,standby_current_a --out "$d/cal-standby.toml"
+    run "$E" compare --vehicle "$d/cal-standby.toml" --mapping rakata-sem --telemetry "$D/datalog22nov.csv"
     rm -rf "$d"
 }
 
