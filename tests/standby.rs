@@ -210,3 +210,39 @@ fn the_dp_and_the_bound_agree_with_the_twin_on_a_standby_draw() {
     assert!(plan.bound_j <= dp.path.energy_j && plan.bound_j <= dp.resim.energy_j);
     assert!(plan.bound_j > plan0.bound_j);
 }
+
+/// The trace's battery power and current carry the standby draw too: integrated over the
+/// rows, the power gives the ledger's terminal energy within 0.5 %, and a gliding row reads
+/// I_s.
+#[test]
+fn the_trace_carries_the_standby_draw() {
+    let i_s = 0.5;
+    let v = Vehicle::SemCar(Box::new(car_with(i_s)));
+    let opts = SimOptions {
+        record_trace: true,
+        ..SimOptions::default()
+    };
+    let track = presets::track("sem-london-2017").unwrap();
+    let (s, tr) = simulate(&v, &track, &presets::strategy("reference").unwrap(), &opts).unwrap();
+    let trapezoid_j: f64 = tr
+        .rows
+        .windows(2)
+        .map(|w| 0.5 * (w[0].battery_power_w + w[1].battery_power_w) * (w[1].time_s - w[0].time_s))
+        .sum();
+    assert!(
+        (trapezoid_j / s.energy_j - 1.0).abs() < 5e-3,
+        "{trapezoid_j} vs {}",
+        s.energy_j
+    );
+    let gliding: Vec<f64> = tr
+        .rows
+        .iter()
+        .filter(|r| r.throttle == 0.0 && r.speed_mps > 1.0)
+        .map(|r| r.battery_current_a)
+        .collect();
+    assert!(gliding.len() > 100);
+    assert!(
+        gliding.iter().all(|&i| (i - i_s).abs() < 1e-12),
+        "{gliding:?}"
+    );
+}
