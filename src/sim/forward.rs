@@ -174,19 +174,26 @@ impl<'a> Sim<'a> {
         }
         let mut rates = Ledger::default();
         self.road_rates(v, &road, &mut rates);
-        let sb = self.car.standby(soc, v_rc);
-        rates.set(Flow::Aux, sb.power_w);
-        rates.set(Flow::BatteryTerminal, sb.power_w);
-        rates.set(Flow::BatteryChemical, sb.chemical_w);
-        rates.set(Flow::BatteryInternal, sb.chemical_w - sb.power_w);
+        let i_s = self.car.standby_current_a;
         let b = &self.car.battery;
+        if i_s > 0.0 {
+            let sb = self.car.standby(soc, v_rc);
+            rates.set(Flow::Aux, sb.power_w);
+            rates.set(Flow::BatteryTerminal, sb.power_w);
+            rates.set(Flow::BatteryChemical, sb.chemical_w);
+            rates.set(Flow::BatteryInternal, sb.chemical_w - sb.power_w);
+        }
         Stage {
             a,
             road,
             tp,
             rates,
-            soc_rate: b.soc_rate_per_s(sb.current_a),
-            vrc_rate: b.v_rc_rate_v_per_s(sb.current_a, v_rc),
+            soc_rate: if i_s > 0.0 {
+                b.soc_rate_per_s(i_s)
+            } else {
+                0.0
+            },
+            vrc_rate: b.v_rc_rate_v_per_s(i_s, v_rc),
             ..Default::default()
         }
     }

@@ -402,7 +402,13 @@ impl SemCar {
         let (current, ib, vb, eta, th) = match m.model {
             MotorModel::Electrical => {
                 if duty <= 0.0 {
-                    (0.0, 0.0, 0.0, 1.0, self.drive_pack(soc, v_rc, 0.0))
+                    (
+                        0.0,
+                        0.0,
+                        self.battery.terminal_voltage_v(soc, v_rc, 0.0),
+                        1.0,
+                        self.drive_pack(soc, v_rc, 0.0),
+                    )
                 } else {
                     // fixed point on η(I); the voltage map's chord resistance also depends on I
                     let k = m.torque_constant_nm_per_a;
@@ -444,6 +450,7 @@ impl SemCar {
                     } else {
                         t
                     };
+                    st.battery_voltage_v = self.battery.terminal_voltage_v(soc, v_rc, 0.0);
                     return self.with_standby(st, soc, v_rc);
                 }
                 let mut i = m.current_from_torque_a(t);
@@ -519,10 +526,14 @@ impl SemCar {
 
     /// The pack when the controller draws nothing and only the standby current I_s flows:
     /// I_b = I_s, V_b = E − r_b·I_s, P_b = V_b·I_s (booked as `aux`), P_chem = OCV·I_s
-    /// [W] (zero when I_s = 0).
+    /// [W]. All zero, the voltage included, when I_s = 0: nothing flows, and the pack is not
+    /// evaluated (the forward run's free steps and the DP's coast points call this).
     #[inline]
     pub fn standby(&self, soc: f64, v_rc: f64) -> Standby {
         let i_s = self.standby_current_a;
+        if i_s == 0.0 {
+            return Standby::default();
+        }
         let ocv_v = self.battery.thevenin(soc, v_rc, i_s).ocv_v;
         let voltage_v = self.battery.terminal_voltage_v(soc, v_rc, i_s);
         Standby {
@@ -534,9 +545,12 @@ impl SemCar {
     }
 
     /// `st` (no current through the controller) with the standby draw's pack current,
-    /// voltage and powers.
+    /// voltage and powers; `st` as it is when I_s = 0 (nothing flows: no pack to evaluate).
     #[inline]
     fn with_standby(&self, mut st: DriveState, soc: f64, v_rc: f64) -> DriveState {
+        if self.standby_current_a == 0.0 {
+            return st;
+        }
         let sb = self.standby(soc, v_rc);
         st.battery_current_a = sb.current_a;
         st.battery_voltage_v = sb.voltage_v;
