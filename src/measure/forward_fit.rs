@@ -382,6 +382,10 @@ impl ForwardFitProblem {
             let file_a = base.controller.standby_current_a;
             let (lo, hi) = ForwardParam::StandbyCurrentA.bounds(&base);
             let reason = match estimate {
+                None if logged.is_empty() => Some(
+                    "not determined: the log has no battery current; kept at the file's value"
+                        .to_string(),
+                ),
                 None => Some(format!(
                     "not determined: fewer than {MIN_IDLE_ROWS} logged rows at zero throttle (with zero throttle either side), where the standby current is the model's only current; kept at the file's value"
                 )),

@@ -4,7 +4,7 @@
 //! ```text
 //! throttle 0 ⇒ duty 0 ⇒ no controller current:   I_model = I_s
 //! Î_s = median{ I_k : h_k−1 = h_k = h_k+1 = 0 }
-//! sd(Î_s) = 1.2533·σ̂/√n · √((1 + ρ)/(1 − ρ)),   σ̂ = 1.4826·MAD
+//! sd(Î_s) = 1.2533·σ̂/√n · √((1 + ρ)/(1 − ρ)),   σ̂ = max(1.4826·MAD, q/√12)
 //! ```
 //!
 //! At zero throttle the forward model draws I_s and nothing else, so the least-squares fit of
@@ -12,7 +12,8 @@
 //! samples the chopper's pulses late: a row just after a pulse can carry part of it, and the
 //! neighbours are required to be idle too). Its standard deviation is the median's
 //! asymptotic one, √(π/2)·σ/√n (Kenney & Keeping 1962, *Mathematics of Statistics* I, §13.13),
-//! with σ from the MAD (Hampel 1974) and n reduced to the effective count of an AR(1) series
+//! with σ from the MAD (Hampel 1974), floored at the rounding noise q/√12 of the channel's
+//! smallest step q (a quantised current reads the same value for long: a MAD of 0), and n reduced to the effective count of an AR(1) series
 //! of lag-1 autocorrelation ρ (Bayley & Hammersley 1946). The full least-squares fit over
 //! every row was tried first: with I_s an offset on every current row, it absorbed the
 //! pulses' mismatch (1.7 ± 1.7 A on the RAKATA log, whose gliding rows read 0.13 A).
@@ -61,7 +62,7 @@ pub fn estimate(pieces: &[(&[f64], &[bool])]) -> Option<IdleEstimate> {
     }
     let median = median_of(&mut values);
     let mut dev: Vec<f64> = values.iter().map(|x| (x - median).abs()).collect();
-    let sigma = 1.4826 * median_of(&mut dev);
+    let sigma = (1.4826 * median_of(&mut dev)).max(quantisation_sd(&values, median));
     let rho = idle_autocorrelation(pieces, median).clamp(0.0, 0.999);
     let sd_a = 1.2533 * sigma / (n as f64).sqrt() * ((1.0 + rho) / (1.0 - rho)).sqrt();
     Some(IdleEstimate {
@@ -69,6 +70,22 @@ pub fn estimate(pieces: &[(&[f64], &[bool])]) -> Option<IdleEstimate> {
         sd_a,
         rows: n,
     })
+}
+
+/// The noise floor of a quantised channel: q/√12 for its smallest step q between distinct
+/// sorted values (a uniform rounding error; Widrow & Kollár 2008, *Quantization Noise*, §4),
+/// or 0.1 % of the value when every row reads the same. A MAD of 0 would claim an exact value.
+fn quantisation_sd(sorted: &[f64], median: f64) -> f64 {
+    let step = sorted
+        .windows(2)
+        .map(|w| w[1] - w[0])
+        .filter(|&d| d > 0.0)
+        .fold(f64::INFINITY, f64::min);
+    if step.is_finite() {
+        step / 12f64.sqrt()
+    } else {
+        (1e-3 * median.abs()).max(1e-6)
+    }
 }
 
 fn median_of(x: &mut [f64]) -> f64 {
@@ -127,6 +144,8 @@ mod tests {
         let e = estimate(&[(&c, &idle)]).unwrap();
         assert_eq!(e.current_a, 0.12);
         assert_eq!(e.rows, 100);
+        // the MAD is 0 here; the sd is not: the channel's own step sets a floor
+        assert!(e.sd_a > 0.0, "{e:?}");
         assert!(estimate(&[(&c[..10], &idle[..10])]).is_none());
     }
 

@@ -574,6 +574,10 @@ pub(super) fn run<S: ThrottleSource + ?Sized>(
                 st.ledger.add(Flow::Brake, ke);
                 let wait_s = stop.time_cost_s(st.v);
                 wait_on_standby(car, &mut st, wait_s);
+                // the wait in the rating's windows: without it, their cumulative charge was
+                // interpolated across the stop, spreading the departure's current over it
+                let i_s = car.standby_current_a;
+                rating.record(st.t, i_s * wait_s, i_s * i_s * wait_s, i_s);
                 st.v = 0.0;
                 st.rotor_rad_s = 0.0;
                 st.engaged = true;
