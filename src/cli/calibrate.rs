@@ -54,8 +54,8 @@ pub struct CalibrateArgs {
     pub mode: String,
     /// Forward mode: the car's parameters to fit, comma-separated, from mass_kg,
     /// torque_constant_nm_per_a, gear_ratio, max_current_a, duty_max, crr, cda_m2,
-    /// drivetrain_loss_scale, cornering_drag_per_n (default:
-    /// mass_kg,torque_constant_nm_per_a,max_current_a,crr).
+    /// drivetrain_loss_scale, cornering_drag_per_n, standby_current_a (identified from the
+    /// zero-throttle rows) (default: mass_kg,torque_constant_nm_per_a,max_current_a,crr).
     #[arg(long, value_delimiter = ',')]
     pub params: Vec<String>,
     /// Forward mode: the loss on the weighted residuals, `squared` (weighted least squares)
