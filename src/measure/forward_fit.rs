@@ -161,14 +161,12 @@ impl ForwardParam {
     }
 
     /// The solver's scale (θ/scale is of order one): the file's value, or for a compliance
-    /// the file has none of, that of a 10 000 N/rad car (the preset has 9 000), and for a
-    /// standby current 0.1 A (a logger and a controller's logic on a 48 V pack).
+    /// the file has none of, that of a 10 000 N/rad car (the preset has 9 000).
     fn scale(self, car: &SemCarParams) -> f64 {
         let v = self.value(car).abs();
         match self {
             _ if v > 0.0 => v,
             ForwardParam::CorneringDragPerN => 1e-4,
-            ForwardParam::StandbyCurrentA => 0.1,
             _ => 1.0,
         }
     }

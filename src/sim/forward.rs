@@ -175,24 +175,21 @@ impl<'a> Sim<'a> {
         let mut rates = Ledger::default();
         self.road_rates(v, &road, &mut rates);
         let i_s = self.car.standby_current_a;
-        let b = &self.car.battery;
         if i_s > 0.0 {
+            // (a hot path: the free steps of every lap leave the rates at zero without it)
             let sb = self.car.standby(soc, v_rc);
             rates.set(Flow::Aux, sb.power_w);
             rates.set(Flow::BatteryTerminal, sb.power_w);
             rates.set(Flow::BatteryChemical, sb.chemical_w);
             rates.set(Flow::BatteryInternal, sb.chemical_w - sb.power_w);
         }
+        let b = &self.car.battery;
         Stage {
             a,
             road,
             tp,
             rates,
-            soc_rate: if i_s > 0.0 {
-                b.soc_rate_per_s(i_s)
-            } else {
-                0.0
-            },
+            soc_rate: b.soc_rate_per_s(i_s),
             vrc_rate: b.v_rc_rate_v_per_s(i_s, v_rc),
             ..Default::default()
         }
@@ -833,16 +830,15 @@ fn brake_to(car: &SemCar, st: &mut State, cap_mps: f64) {
 /// by I_s·t/(3600·N_p·Q) and the RC voltage relaxes towards R_1·I_s/N_p (exactly, at the
 /// voltage of the stop's start).
 fn wait_on_standby(car: &SemCar, st: &mut State, wait_s: f64) {
-    let sb = car.standby(st.soc, st.v_rc);
-    st.ledger.add(Flow::Aux, sb.power_w * wait_s);
-    st.ledger.add(Flow::BatteryTerminal, sb.power_w * wait_s);
-    st.ledger.add(Flow::BatteryChemical, sb.chemical_w * wait_s);
+    let w = car.stand(st.soc, st.v_rc, wait_s);
+    st.ledger.add(Flow::Aux, w.terminal_j);
+    st.ledger.add(Flow::BatteryTerminal, w.terminal_j);
+    st.ledger.add(Flow::BatteryChemical, w.chemical_j);
     st.ledger
-        .add(Flow::BatteryInternal, (sb.chemical_w - sb.power_w) * wait_s);
-    st.soc += car.battery.soc_rate_per_s(sb.current_a) * wait_s;
-    st.v_rc = car.battery.v_rc_after(st.v_rc, sb.current_a, wait_s);
+        .add(Flow::BatteryInternal, w.chemical_j - w.terminal_j);
+    (st.soc, st.v_rc) = (w.soc, w.v_rc);
     st.t += wait_s;
-    st.last_ib = sb.current_a;
+    st.last_ib = car.standby_current_a;
 }
 
 fn row(sim: &Sim, st: &State, k: &Stage, a: f64) -> TraceRow {

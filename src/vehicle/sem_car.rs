@@ -123,6 +123,17 @@ pub struct Standby {
     pub chemical_w: f64,
 }
 
+/// A stop on the standby draw, from [`SemCar::stand`].
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Standing {
+    /// Terminal (booked as `aux`) and chemical energy of the wait [J].
+    pub terminal_j: f64,
+    pub chemical_j: f64,
+    /// State of charge and RC voltage of one cell [V] at its end.
+    pub soc: f64,
+    pub v_rc: f64,
+}
+
 /// Result of integrating one free (overrunning) rotor over an interval.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct FreeRotor {
@@ -541,6 +552,20 @@ impl SemCar {
             voltage_v,
             power_w: voltage_v * i_s,
             chemical_w: ocv_v * i_s,
+        }
+    }
+
+    /// The car standing for `wait_s` on the standby draw alone (a stop): the terminal and
+    /// chemical energy E = V_b·I_s·t and OCV·I_s·t [J] at the stop's start, the SoC less
+    /// I_s·t/(3600·N_p·Q), and the RC voltage relaxed exactly towards R_1·I_s/N_p. The
+    /// forward simulation and the DP both stand on it.
+    pub fn stand(&self, soc: f64, v_rc: f64, wait_s: f64) -> Standing {
+        let sb = self.standby(soc, v_rc);
+        Standing {
+            terminal_j: sb.power_w * wait_s,
+            chemical_j: sb.chemical_w * wait_s,
+            soc: soc + self.battery.soc_rate_per_s(sb.current_a) * wait_s,
+            v_rc: self.battery.v_rc_after(v_rc, sb.current_a, wait_s),
         }
     }
 

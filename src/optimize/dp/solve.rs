@@ -568,10 +568,9 @@ pub fn forward(
             time += wait_s;
             if let Plant::Sem(car) = model.plant {
                 // standing on the standby draw, as the forward simulation books it
-                let sb = car.standby(b.soc, b.v_rc);
-                energy += sb.power_w * wait_s;
-                b.soc += car.battery.soc_rate_per_s(sb.current_a) * wait_s;
-                b.v_rc = car.battery.v_rc_after(b.v_rc, sb.current_a, wait_s);
+                let w = car.stand(b.soc, b.v_rc, wait_s);
+                energy += w.terminal_j;
+                (b.soc, b.v_rc) = (w.soc, w.v_rc);
             }
             v = 0.0;
             coasting = false;
