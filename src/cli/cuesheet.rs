@@ -36,7 +36,7 @@ pub const CARD_FILE: &str = "cue-card.html";
 pub const MAP_STEM: &str = "track-map";
 
 pub fn run(args: &CuesheetArgs, out: &mut dyn Write) -> Result<()> {
-    let vehicle = super::load_vehicle(&args.vehicle)?;
+    let vehicle = super::load_vehicle_to_simulate(&args.vehicle, "cuesheet")?;
     if !matches!(vehicle, ecotwin::vehicle::Vehicle::SemCar(_)) {
         bail!(
             "vehicle `{}` has no throttle model: a cue sheet needs a throttle-driven car (e.g. sem-uc)",

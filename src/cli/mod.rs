@@ -41,6 +41,29 @@ pub fn load_vehicle(arg: &str) -> Result<Vehicle> {
     }
 }
 
+/// [`load_vehicle`] for a command that simulates the vehicle on a plan, a cycle or a track
+/// (`command`: its name). The simulations do not model a file's `[[effect]]`s (only the
+/// measurement commands fold them), so such a file gets one warning that names them, rather
+/// than results that silently leave them out.
+pub fn load_vehicle_to_simulate(arg: &str, command: &str) -> Result<Vehicle> {
+    let vehicle = load_vehicle(arg)?;
+    if let Some(w) = unmodelled_effects_warning(&vehicle, arg, command) {
+        eprintln!("{w}");
+    }
+    Ok(vehicle)
+}
+
+/// The warning of [`load_vehicle_to_simulate`], or `None` when the file lists no effect.
+pub fn unmodelled_effects_warning(vehicle: &Vehicle, arg: &str, command: &str) -> Option<String> {
+    let names = vehicle.effect_names();
+    (!names.is_empty()).then(|| {
+        format!(
+            "warning: {arg}: `{command}` does not model the vehicle file's effects ({}): its results leave them out (compare, diagnose, calibrate and explain apply them; docs/measurement.md, \"Effects in the simulations\")",
+            names.join(", ")
+        )
+    })
+}
+
 pub fn load_track(arg: &str) -> Result<Track> {
     if is_file_arg(arg) {
         Ok(Track::from_toml_file(Path::new(arg))?)

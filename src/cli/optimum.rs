@@ -79,7 +79,7 @@ pub struct Prepared {
 
 /// Loads the inputs of an optimisation and applies `--laps` and `--lap-stop`.
 pub fn prepare(args: &OptimizeArgs) -> Result<Prepared> {
-    let Vehicle::SemCar(car) = super::load_vehicle(&args.vehicle)? else {
+    let Vehicle::SemCar(car) = super::load_vehicle_to_simulate(&args.vehicle, "optimize")? else {
         bail!("vehicle `{}` has no motor model: the optimiser needs a throttle-driven car (e.g. sem-uc)", args.vehicle);
     };
     let mut track = super::load_track(&args.track)?;

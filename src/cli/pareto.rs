@@ -90,7 +90,7 @@ fn problem_for(args: &ParetoArgs) -> Result<ParetoProblem> {
             .clone()
             .unwrap_or_else(|| default.split(',').map(str::to_string).collect())
     };
-    let vehicle = super::load_vehicle(&args.vehicle)?;
+    let vehicle = super::load_vehicle_to_simulate(&args.vehicle, "pareto")?;
     match vehicle {
         Vehicle::PmsmEv(_) => {
             if let Some(t) = args.max_lateness_s {

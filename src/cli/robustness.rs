@@ -139,7 +139,7 @@ pub fn traffic(arg: &str) -> Result<Scenario> {
 }
 
 pub fn run(args: &RobustnessArgs, out: &mut dyn Write) -> Result<()> {
-    let Vehicle::SemCar(car) = super::load_vehicle(&args.vehicle)? else {
+    let Vehicle::SemCar(car) = super::load_vehicle_to_simulate(&args.vehicle, "robustness")? else {
         bail!("vehicle `{}` has no motor model: robustness drives a throttle-driven car (e.g. sem-uc)", args.vehicle);
     };
     let track = super::load_track(&args.track)?;

@@ -66,7 +66,7 @@ pub struct SimulateArgs {
 }
 
 pub fn run(args: &SimulateArgs, out: &mut dyn Write) -> Result<()> {
-    let vehicle = super::load_vehicle(&args.vehicle)?;
+    let vehicle = super::load_vehicle_to_simulate(&args.vehicle, "simulate")?;
     if args.policy.is_some() || args.route.is_some() {
         return run_driven(args, &vehicle, out);
     }

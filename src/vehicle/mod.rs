@@ -52,6 +52,19 @@ impl Vehicle {
         }
     }
 
+    /// The `[[effect]]`s the vehicle file lists beyond the car's own parameters, by name.
+    /// The measurement commands (`compare`, `diagnose`, `calibrate`, `explain`) fold them
+    /// into the model of a logged trip; the simulations of a plan or a cycle (forward,
+    /// backward, the DP, the GA, the driven bus) do not model them, and say so.
+    pub fn effect_names(&self) -> Vec<&str> {
+        let specs: &[crate::effects::EffectSpec] = match self {
+            Vehicle::SemCar(c) => &c.params.effects,
+            Vehicle::SimpleEv(e) => &e.effects,
+            Vehicle::PmsmEv(_) => &[],
+        };
+        specs.iter().map(|e| e.name.as_str()).collect()
+    }
+
     /// Total mass [kg].
     pub fn mass_kg(&self) -> f64 {
         match self {
