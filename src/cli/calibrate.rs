@@ -369,6 +369,9 @@ fn print_fit(
             num(f.lower),
             num(f.upper)
         )?;
+        if let Some(n) = &f.note {
+            writeln!(out, "      {n}")?;
+        }
     }
     if !cal.trip_payloads.is_empty() {
         writeln!(

@@ -40,9 +40,15 @@ impl Effect for Cornering {
         true
     }
     fn apply(&self, p: &[f64], iv: &Interval, _n: &Nominal, adj: &mut Adjust) {
-        let mv2 = iv.mass_kg * iv.speed_mps * iv.speed_mps;
-        let k2 = iv.curvature_1pm * iv.curvature_1pm - iv.curvature_sq_excess_1pm2;
-        adj.force_n += p[0] * mv2 * mv2 * k2;
+        adj.force_n += p[0] * lateral_force_sq_n2(iv);
+    }
+    /// ΔF = c·(m·v²)²·κ², κ² the two-source product: c's regressor is noisy.
+    fn noisy_param(&self) -> Option<usize> {
+        Some(0)
+    }
+    /// κ² → κ² + by·q (through the interval's excess, which the drag subtracts).
+    fn shift_regressor(&self, iv: &mut Interval, replicate: f64, by: f64) {
+        iv.curvature_sq_excess_1pm2 -= by * replicate;
     }
     fn explain(&self, p: &[f64], sd: &[f64], _n: &Nominal) -> String {
         let stiffness = if p[0] > 0.0 {
@@ -55,4 +61,12 @@ impl Effect for Cornering {
             stiffness, p[0], sd[0]
         )
     }
+}
+
+/// (m·v²)²·(κ̂² − n²) [N²]: the squared lateral force, with κ² less its noise part.
+#[inline]
+fn lateral_force_sq_n2(iv: &Interval) -> f64 {
+    let mv2 = iv.mass_kg * iv.speed_mps * iv.speed_mps;
+    let k2 = iv.curvature_1pm * iv.curvature_1pm - iv.curvature_sq_excess_1pm2;
+    mv2 * mv2 * k2
 }

@@ -379,6 +379,18 @@ pub trait Effect: Sync + Send {
     fn absorb(&self, _p: &[f64], _car: &mut SemCarParams) -> bool {
         false
     }
+    /// For an effect whose force is one parameter times a regressor that the log measures
+    /// with noise of its own (the cornering drag's κ²): that parameter's index. A fit on a
+    /// noisy regressor comes out low (regression dilution); [`crate::measure::eiv`] corrects
+    /// it. Default: none.
+    fn noisy_param(&self) -> Option<usize> {
+        None
+    }
+    /// Moves the interval's noisy regressor by `by` times its noise replicate `replicate`
+    /// ([`crate::measure::curvature::noise_replicate`]): the model's response to it is a
+    /// replicate of the noise of the fit's Jacobian, at the model's own operating point.
+    /// Default: nothing (no noisy regressor).
+    fn shift_regressor(&self, _iv: &mut Interval, _replicate: f64, _by: f64) {}
     /// Physical implausibility of fitted values (e.g. a negative f1, an f0 far from C_rr·m·g):
     /// each problem as a sentence; an effect with any is flagged and kept out of a written
     /// vehicle file (docs/measurement.md, "An honest protocol"). Default: none.

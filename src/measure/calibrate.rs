@@ -29,6 +29,10 @@ pub struct Fitted {
     /// The physical range the fit kept to (in the parameter's unit).
     pub lower: f64,
     pub upper: f64,
+    /// How the value was corrected after the fit, if it was (errors in variables,
+    /// [`crate::measure::eiv`]).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub note: Option<String>,
 }
 
 /// The calibration.
@@ -284,7 +288,21 @@ pub fn calibrate_trips(
     };
     let mut all: Vec<crate::effects::Param> = specs.iter().flatten().copied().collect();
     all.extend(trip_level.params());
-    let fit = fit_classed(residuals, &all, &classes).fit;
+    let mut fit = fit_classed(residuals, &all, &classes).fit;
+    // a parameter whose regressor the logs measure with noise comes out low: corrected
+    let at_fit = base.with(&split(&fit.params[..n_global]))?;
+    let evidence = crate::measure::eiv::Evidence {
+        train,
+        wins: &wins,
+        rows: n_res,
+    };
+    let noisy = crate::measure::eiv::columns(effects, &all, &fit.params, &at_fit, &evidence);
+    let mut notes = Vec::new();
+    if let Some(c) = crate::measure::eiv::correct(residuals, &all, &fit, &classes, &noisy) {
+        fit.params = c.params;
+        fit.sd = c.sd;
+        notes = c.notes;
+    }
     let trip_payloads = trip_level.report(&fit, n_global, train);
     let fit = fit.slice(0..n_global);
     let mut params = fit.params.clone();
@@ -327,6 +345,7 @@ pub fn calibrate_trips(
                 uncertainty: fit.sd[at],
                 lower: p.lower,
                 upper: p.upper,
+                note: notes.iter().find(|(j, _)| *j == at).map(|(_, n)| n.clone()),
             });
             at += 1;
         }
@@ -519,6 +538,7 @@ pub(crate) mod tests {
             voltage_v: None,
             known_loads: Vec::new(),
             mass: TripMass::Nominal(model.mass_kg()),
+            curvature_noise_1pm2: vec![0.0; n],
         }
     }
 

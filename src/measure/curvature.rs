@@ -62,8 +62,51 @@ pub struct PathCurvature {
     /// What κ̂² has beyond the path's κ²: κ̂² − κ̂₁·κ̂₂ [1/m²], κ̂₁ and κ̂₂ the two sources at
     /// [`PRODUCT_SIGMA_M`] (the noise, and the 10 m smoothing); 0 with one heading source.
     pub sq_excess_1pm2: Vec<f64>,
+    /// A replicate of the product's noise, κ̄·(κ̂₁ − κ̂₂) [1/m²] (0 with one heading source):
+    /// its sums over any set of intervals have, in expectation, the variance of the noise of
+    /// the product's sums ([`noise_replicate`]); the errors-in-variables correction of a fit
+    /// on the product reads it ([`crate::measure::eiv`]).
+    pub noise_replicate_1pm2: Vec<f64>,
     /// Whether the two-source product was used.
     pub two_sources: bool,
+}
+
+/// A replicate of the noise of the product κ̂₁·κ̂₂ of two independent estimates
+/// κ̂ⱼ = κ + eⱼ (noise variances σⱼ²): q = κ̄·(κ̂₁ − κ̂₂), with κ̄ = w₁κ̂₁ + w₂κ̂₂ the
+/// inverse-variance mean (w₁ = σ₂²/(σ₁² + σ₂²), w₂ = 1 − w₁).
+///
+/// The product's noise is κ(e₁ + e₂) + e₁e₂; q = κ(e₁ − e₂) + w₁e₁² − w₂e₂² + (w₂ − w₁)e₁e₂.
+/// For independent e₁, e₂ the linear parts κ(e₁ ± e₂) have the same covariance at every pair
+/// of intervals (the cross terms vanish in both), so Var Σ aₖ·κₖ(e₁ₖ − e₂ₖ) =
+/// Var Σ aₖ·κₖ(e₁ₖ + e₂ₖ) for any weights aₖ and any autocorrelation of the noise; the
+/// quadratic part has mean w₁σ₁² − w₂σ₂² = 0 and, for one dominant source or two equal
+/// ones, the variance of e₁e₂. So E[(Σ aₖqₖ)²] estimates Var Σ aₖ(κ̂₁κ̂₂ − κ²) from the
+/// data alone: the noise the difference of the sources shows, times the curvature where it
+/// shows (Fuller, *Measurement Error Models*, 1987, §1.2, uses replicates the same way; the
+/// inverse-variance mean is uncorrelated with the difference, which keeps κ̄'s own noise out
+/// of the linear part). σⱼ² = Var κ̂ⱼ − Cov(κ̂₁, κ̂₂) over the moving intervals.
+pub fn noise_replicate(k1: &[f64], k2: &[f64], moving: impl Fn(usize) -> bool) -> Vec<f64> {
+    let idx: Vec<usize> = (0..k1.len()).filter(|&i| moving(i)).collect();
+    if idx.len() < 3 {
+        return vec![0.0; k1.len()];
+    }
+    let n = idx.len() as f64;
+    let m1 = idx.iter().map(|&i| k1[i]).sum::<f64>() / n;
+    let m2 = idx.iter().map(|&i| k2[i]).sum::<f64>() / n;
+    let (mut s11, mut s22, mut s12) = (0.0, 0.0, 0.0);
+    for &i in &idx {
+        let (a, b) = (k1[i] - m1, k2[i] - m2);
+        s11 += a * a;
+        s22 += b * b;
+        s12 += a * b;
+    }
+    let floor = 1e-6 * (s11 + s22).max(f64::MIN_POSITIVE);
+    let (v1, v2) = ((s11 - s12).max(floor), (s22 - s12).max(floor));
+    let w1 = v2 / (v1 + v2);
+    k1.iter()
+        .zip(k2)
+        .map(|(&a, &b)| (w1 * a + (1.0 - w1) * b) * (a - b))
+        .collect()
 }
 
 /// Heading at each row [rad] from the positions, or `None` when the log has none.
@@ -193,21 +236,24 @@ pub fn path_curvature(tel: &Telemetry, ds_m: &[f64], speed_mps: &[f64]) -> PathC
         }
         _ => None,
     };
-    let sq_excess_1pm2 = match two_sources {
+    let (sq_excess_1pm2, noise_replicate_1pm2) = match two_sources {
         Some((hp, hc)) => {
             let (k1, k2) = (smooth(hp, PRODUCT_SIGMA_M), smooth(hc, PRODUCT_SIGMA_M));
-            curvature_1pm
+            let excess = curvature_1pm
                 .iter()
                 .zip(k1.iter().zip(&k2))
                 .map(|(k, (a, b))| k * k - a * b)
-                .collect()
+                .collect();
+            let replicate = noise_replicate(&k1, &k2, |i| speed_mps[i] >= MOVING_MPS);
+            (excess, replicate)
         }
-        None => vec![0.0; n - 1],
+        None => (vec![0.0; n - 1], vec![0.0; n - 1]),
     };
     PathCurvature {
         heading_mid_rad,
         curvature_1pm,
         sq_excess_1pm2,
+        noise_replicate_1pm2,
         two_sources: two_sources.is_some(),
     }
 }

@@ -216,6 +216,18 @@ impl Setting<'_> {
             .base
             .with(&split(&fit.fit.params))
             .unwrap_or_else(|_| self.base.clone());
+        // the ranking is the maximum-likelihood fit's; the size it reports is corrected for a
+        // noisy regressor, as calibrate's is (crate::measure::eiv)
+        let effects: Vec<&'static dyn Effect> = set.iter().map(|(e, _)| *e).collect();
+        let evidence = crate::measure::eiv::Evidence {
+            train: self.trips,
+            wins: self.wins,
+            rows: n,
+        };
+        let noisy = crate::measure::eiv::columns(&effects, spec, &fit.fit.params, &with, &evidence);
+        if let Some(c) = crate::measure::eiv::correct(residuals, spec, &fit.fit, classes, &noisy) {
+            fit.reported = Some((c.params, c.sd));
+        }
         (fit, with)
     }
 }
@@ -296,7 +308,11 @@ pub fn diagnose(model: &Model, trips: &[Trip], settings: &DiagnoseSettings) -> D
         let (set, all) = setting.params(&[effect], refit_own);
         let (cf, with) = setting.fit(&set, &all, channel, classes);
         let at = all.len() - k;
-        let fit = cf.fit.slice(at..all.len());
+        let mut fit = cf.fit.slice(at..all.len());
+        if let Some((p, sd)) = &cf.reported {
+            fit.params = p[at..all.len()].to_vec();
+            fit.sd = sd[at..all.len()].to_vec();
+        }
         // the same model without the candidate: its size is judged against that
         let without = base
             .with(&split_values(&set, &cf.fit.params)[..set.len() - 1])

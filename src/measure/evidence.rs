@@ -362,7 +362,7 @@ impl Classes {
     }
 
     /// The maximum-likelihood variance of each residual's class, S_c/n_c.
-    fn variances(&self, r: &[f64]) -> Vec<f64> {
+    pub(crate) fn variances(&self, r: &[f64]) -> Vec<f64> {
         let s = self.sums(r);
         self.of
             .iter()
@@ -384,6 +384,10 @@ pub struct ClassedFit {
     pub fit: FitResult,
     /// The profile −2 log-likelihood at the optimum ([`Classes::profile`]).
     pub profile: f64,
+    /// The values and standard deviations to report, when they differ from the fit's (a
+    /// parameter corrected for its regressor's noise, [`crate::measure::eiv`]); the ranking
+    /// and the model stay those of the fit.
+    pub reported: Option<(Vec<f64>, Vec<f64>)>,
 }
 
 /// Maximum-likelihood fit of `params` when each residual's class has its own unknown
@@ -418,7 +422,11 @@ where
             p.initial = x;
         }
         if best.as_ref().is_none_or(|b| profile <= b.profile) {
-            best = Some(ClassedFit { fit, profile });
+            best = Some(ClassedFit {
+                fit,
+                profile,
+                reported: None,
+            });
         }
         if done {
             break;

@@ -161,6 +161,7 @@ pub mod compare;
 pub mod crossval;
 pub mod curvature;
 pub mod diagnose;
+pub mod eiv;
 pub mod evidence;
 pub mod explain;
 pub mod fit;

@@ -67,6 +67,10 @@ pub struct Trip {
     pub known_loads: Vec<String>,
     /// The trip's mass and where it comes from.
     pub mass: TripMass,
+    /// A replicate of the noise of each interval's two-source κ² [1/m²] (0 with one heading
+    /// source; [`crate::measure::curvature::noise_replicate`]), for the errors-in-variables
+    /// correction of a fitted cornering drag ([`crate::measure::eiv`]).
+    pub curvature_noise_1pm2: Vec<f64>,
 }
 
 /// One row of a trip table: the trip's whole mass, or a payload on top of the vehicle's mass.
@@ -376,6 +380,7 @@ impl Trip {
                 .cloned()
                 .collect(),
             mass,
+            curvature_noise_1pm2: path.noise_replicate_1pm2,
         })
     }
 
