@@ -350,6 +350,49 @@ mod tests {
     }
 
     #[test]
+    fn the_noise_replicate_has_the_variance_of_the_products_noise() {
+        // two sources of a curving path with independent noise, autocorrelated (a moving
+        // average over two intervals, as a heading difference makes it) and twice as large
+        // where the path curves: the sums of the replicate over windows of 10 intervals, with
+        // weights, have the variance of the sums of the product's noise
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+        let mut normal = move || {
+            let (u1, u2): (f64, f64) = (1.0 - rng.gen::<f64>(), rng.gen());
+            (-2.0 * u1.ln()).sqrt() * (2.0 * std::f64::consts::PI * u2).cos()
+        };
+        let n = 40_000;
+        let (mut k, mut k1, mut k2) = (vec![], vec![], vec![]);
+        let (mut z1, mut z2) = (normal(), normal());
+        for i in 0..n {
+            let kk = 0.03 * (i as f64 / 23.0).sin().powi(3);
+            let shape = 1.0 + kk.abs() / 0.03;
+            let (y1, y2) = (normal(), normal());
+            k.push(kk);
+            k1.push(kk + 0.02 * shape * (y1 + z1) / 2f64.sqrt());
+            k2.push(kk + 0.008 * shape * (y2 + z2) / 2f64.sqrt());
+            (z1, z2) = (y1, y2);
+        }
+        let q = noise_replicate(&k1, &k2, |_| true);
+        let (mut product, mut replicate) = (0.0, 0.0);
+        for w in 0..n / 10 {
+            let (mut u, mut v) = (0.0, 0.0);
+            for i in 10 * w..10 * w + 10 {
+                let a = 1.0 + (i % 7) as f64; // any weights
+                u += a * (k1[i] * k2[i] - k[i] * k[i]);
+                v += a * q[i];
+            }
+            product += u * u;
+            replicate += v * v;
+        }
+        let ratio = replicate / product;
+        assert!(
+            (ratio - 1.0).abs() < 0.06,
+            "replicate / product noise {ratio}"
+        );
+    }
+
+    #[test]
     fn sources_that_disagree_are_not_multiplied() {
         let (mut tel, v) = noisy_drive(0.3, 1.0, 1);
         // a heading channel that is stuck at one value does not follow the path
