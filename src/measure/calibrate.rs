@@ -290,17 +290,20 @@ pub fn calibrate_trips(
     all.extend(trip_level.params());
     let mut fit = fit_classed(residuals, &all, &classes).fit;
     // a parameter whose regressor the logs measure with noise comes out low: corrected
-    let at_fit = base.with(&split(&fit.params[..n_global]))?;
     let evidence = crate::measure::eiv::Evidence {
         train,
         wins: &wins,
         rows: n_res,
     };
-    let noisy = crate::measure::eiv::columns(effects, &all, &fit.params, &at_fit, &evidence);
+    let noisy = match base.with(&split(&fit.params[..n_global])) {
+        Ok(at_fit) => crate::measure::eiv::columns(effects, &all, &fit.params, &at_fit, &evidence),
+        Err(_) => Vec::new(),
+    };
     let mut notes = Vec::new();
     if let Some(c) = crate::measure::eiv::correct(residuals, &all, &fit, &classes, &noisy) {
         fit.params = c.params;
         fit.sd = c.sd;
+        fit.correlation = c.correlation;
         notes = c.notes;
     }
     let trip_payloads = trip_level.report(&fit, n_global, train);

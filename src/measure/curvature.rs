@@ -78,35 +78,82 @@ pub struct PathCurvature {
 /// The product's noise is κ(e₁ + e₂) + e₁e₂; q = κ(e₁ − e₂) + w₁e₁² − w₂e₂² + (w₂ − w₁)e₁e₂.
 /// For independent e₁, e₂ the linear parts κ(e₁ ± e₂) have the same covariance at every pair
 /// of intervals (the cross terms vanish in both), so Var Σ aₖ·κₖ(e₁ₖ − e₂ₖ) =
-/// Var Σ aₖ·κₖ(e₁ₖ + e₂ₖ) for any weights aₖ and any autocorrelation of the noise; the
-/// quadratic part has mean w₁σ₁² − w₂σ₂² = 0 and, for one dominant source or two equal
-/// ones, the variance of e₁e₂. So E[(Σ aₖqₖ)²] estimates Var Σ aₖ(κ̂₁κ̂₂ − κ²) from the
-/// data alone: the noise the difference of the sources shows, times the curvature where it
-/// shows (Fuller, *Measurement Error Models*, 1987, §1.2, uses replicates the same way; the
-/// inverse-variance mean is uncorrelated with the difference, which keeps κ̄'s own noise out
-/// of the linear part). σⱼ² = Var κ̂ⱼ − Cov(κ̂₁, κ̂₂) over the moving intervals.
-pub fn noise_replicate(k1: &[f64], k2: &[f64], moving: impl Fn(usize) -> bool) -> Vec<f64> {
-    let idx: Vec<usize> = (0..k1.len()).filter(|&i| moving(i)).collect();
+/// Var Σ aₖ·κₖ(e₁ₖ + e₂ₖ) for any weights aₖ and any autocorrelation of the noise. The
+/// quadratic part has mean w₁σ₁² − w₂σ₂² = 0, and for white Gaussian noise the variance
+/// 2w₁²σ₁⁴ + 2w₂²σ₂⁴ + (w₂ − w₁)²σ₁²σ₂² = σ₁²σ₂², that of e₁e₂, at any ratio of the two
+/// (for autocorrelated noise, when both sources have the same autocorrelation). So
+/// E[(Σ aₖqₖ)²] estimates Var Σ aₖ(κ̂₁κ̂₂ − κ²) from the data alone: the noise the
+/// difference of the sources shows, times the curvature where it shows (Fuller, *Measurement
+/// Error Models*, 1987, §1.2, uses replicates the same way; the inverse-variance mean is
+/// uncorrelated with the difference, which keeps κ̄'s own noise out of the linear part).
+///
+/// The quadratic mean cancels only where w₁ matches the interval's own ratio of noises, and
+/// the two ratios differ with the step: a heading from positions has a noise ∝ 1/Δs, a
+/// course channel's does not. So σⱼ² = Var κ̂ⱼ − Cov(κ̂₁, κ̂₂) is estimated in bands of
+/// the interval length Δs ([`REPLICATE_BANDS`] at most, of equal counts of moving
+/// intervals, at least [`REPLICATE_BAND_MIN`] each), and each interval takes its band's w₁.
+pub fn noise_replicate(
+    k1: &[f64],
+    k2: &[f64],
+    ds_m: &[f64],
+    moving: impl Fn(usize) -> bool,
+) -> Vec<f64> {
+    let mut idx: Vec<usize> = (0..k1.len()).filter(|&i| moving(i)).collect();
     if idx.len() < 3 {
         return vec![0.0; k1.len()];
     }
-    let n = idx.len() as f64;
-    let m1 = idx.iter().map(|&i| k1[i]).sum::<f64>() / n;
-    let m2 = idx.iter().map(|&i| k2[i]).sum::<f64>() / n;
+    idx.sort_by(|&a, &b| ds_m[a].total_cmp(&ds_m[b]));
+    let bands = (idx.len() / REPLICATE_BAND_MIN).clamp(1, REPLICATE_BANDS);
+    // each moving interval takes its band's w₁; any other the w₁ of the first band that
+    // reaches its Δs (its weight in a fit, ∝ v⁴, is near zero anyway)
+    let per = idx.len().div_ceil(bands);
+    let mut w = vec![f64::NAN; k1.len()];
+    let mut tops = Vec::with_capacity(bands);
+    for band in idx.chunks(per) {
+        let w1 = inverse_variance_weight(band.iter().map(|&i| (k1[i], k2[i])));
+        for &i in band {
+            w[i] = w1;
+        }
+        tops.push((ds_m[*band.last().expect("a band is not empty")], w1));
+    }
+    (0..k1.len())
+        .map(|i| {
+            let w1 = if w[i].is_nan() {
+                tops.iter()
+                    .find(|(top, _)| ds_m[i] <= *top)
+                    .unwrap_or(tops.last().expect("one band at least"))
+                    .1
+            } else {
+                w[i]
+            };
+            let (a, b) = (k1[i], k2[i]);
+            (w1 * a + (1.0 - w1) * b) * (a - b)
+        })
+        .collect()
+}
+
+/// Most bands of the interval length for the replicate's noise ratio.
+pub const REPLICATE_BANDS: usize = 6;
+/// Fewest moving intervals in a band of the replicate's noise ratio.
+pub const REPLICATE_BAND_MIN: usize = 200;
+
+/// w₁ = σ₂²/(σ₁² + σ₂²) of pairs (κ̂₁, κ̂₂), σⱼ² = Var κ̂ⱼ − Cov(κ̂₁, κ̂₂) (each floored at
+/// 10⁻⁶ of the total).
+fn inverse_variance_weight(pairs: impl Iterator<Item = (f64, f64)> + Clone) -> f64 {
+    let n = pairs.clone().count().max(1) as f64;
+    let (m1, m2) = pairs
+        .clone()
+        .fold((0.0, 0.0), |(x, y), (a, b)| (x + a / n, y + b / n));
     let (mut s11, mut s22, mut s12) = (0.0, 0.0, 0.0);
-    for &i in &idx {
-        let (a, b) = (k1[i] - m1, k2[i] - m2);
+    for (a, b) in pairs {
+        let (a, b) = (a - m1, b - m2);
         s11 += a * a;
         s22 += b * b;
         s12 += a * b;
     }
     let floor = 1e-6 * (s11 + s22).max(f64::MIN_POSITIVE);
     let (v1, v2) = ((s11 - s12).max(floor), (s22 - s12).max(floor));
-    let w1 = v2 / (v1 + v2);
-    k1.iter()
-        .zip(k2)
-        .map(|(&a, &b)| (w1 * a + (1.0 - w1) * b) * (a - b))
-        .collect()
+    v2 / (v1 + v2)
 }
 
 /// Heading at each row [rad] from the positions, or `None` when the log has none.
@@ -244,7 +291,7 @@ pub fn path_curvature(tel: &Telemetry, ds_m: &[f64], speed_mps: &[f64]) -> PathC
                 .zip(k1.iter().zip(&k2))
                 .map(|(k, (a, b))| k * k - a * b)
                 .collect();
-            let replicate = noise_replicate(&k1, &k2, |i| speed_mps[i] >= MOVING_MPS);
+            let replicate = noise_replicate(&k1, &k2, ds_m, |i| speed_mps[i] >= MOVING_MPS);
             (excess, replicate)
         }
         None => (vec![0.0; n - 1], vec![0.0; n - 1]),
@@ -373,7 +420,7 @@ mod tests {
             k2.push(kk + 0.008 * shape * (y2 + z2) / 2f64.sqrt());
             (z1, z2) = (y1, y2);
         }
-        let q = noise_replicate(&k1, &k2, |_| true);
+        let q = noise_replicate(&k1, &k2, &vec![10.0; n], |_| true);
         let (mut product, mut replicate) = (0.0, 0.0);
         for w in 0..n / 10 {
             let (mut u, mut v) = (0.0, 0.0);
@@ -390,6 +437,51 @@ mod tests {
             (ratio - 1.0).abs() < 0.06,
             "replicate / product noise {ratio}"
         );
+    }
+
+    #[test]
+    fn the_replicate_follows_a_ratio_of_noises_that_changes_with_the_step() {
+        // slow stretches (5 m steps) and fast ones (15 m): the positions' curvature noise
+        // ∝ 1/Δs², the channel's ∝ 1/Δs, so the ratio of the two changes by 3× between them;
+        // the replicate, with a weight per band of Δs, keeps the variance of the product's
+        // noise in each
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+        let mut normal = move || {
+            let (u1, u2): (f64, f64) = (1.0 - rng.gen::<f64>(), rng.gen());
+            (-2.0 * u1.ln()).sqrt() * (2.0 * std::f64::consts::PI * u2).cos()
+        };
+        let n = 40_000;
+        let (mut k, mut k1, mut k2, mut ds) = (vec![], vec![], vec![], vec![]);
+        for i in 0..n {
+            let d = if (i / 500) % 2 == 0 { 5.0 } else { 15.0 };
+            let kk = 0.03 * (i as f64 / 23.0).sin().powi(3);
+            k.push(kk);
+            k1.push(kk + 2.0 / (d * d) * normal());
+            k2.push(kk + 0.1 / d * normal());
+            ds.push(d);
+        }
+        let q = noise_replicate(&k1, &k2, &ds, |_| true);
+        for step in [5.0, 15.0] {
+            let (mut product, mut replicate) = (0.0, 0.0);
+            for w in 0..n / 10 {
+                if ds[10 * w] != step {
+                    continue;
+                }
+                let (mut u, mut v) = (0.0, 0.0);
+                for i in 10 * w..10 * w + 10 {
+                    u += k1[i] * k2[i] - k[i] * k[i];
+                    v += q[i];
+                }
+                product += u * u;
+                replicate += v * v;
+            }
+            let ratio = replicate / product;
+            assert!(
+                (ratio - 1.0).abs() < 0.08,
+                "Δs {step} m: replicate / product noise {ratio}"
+            );
+        }
     }
 
     #[test]

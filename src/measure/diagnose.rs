@@ -309,6 +309,8 @@ pub fn diagnose(model: &Model, trips: &[Trip], settings: &DiagnoseSettings) -> D
         let (cf, with) = setting.fit(&set, &all, channel, classes);
         let at = all.len() - k;
         let mut fit = cf.fit.slice(at..all.len());
+        // judged on the fit's own values; reported corrected for a noisy regressor
+        let ranked = fit.params.clone();
         if let Some((p, sd)) = &cf.reported {
             fit.params = p[at..all.len()].to_vec();
             fit.sd = sd[at..all.len()].to_vec();
@@ -333,7 +335,7 @@ pub fn diagnose(model: &Model, trips: &[Trip], settings: &DiagnoseSettings) -> D
             }
         };
         // a physically impossible fit is never the answer, however well it fits
-        let implausible = effect.implausible(&fit.params, &nom);
+        let implausible = effect.implausible(&ranked, &nom);
         let strong = delta_bic > settings.min_delta_bic && explained >= settings.min_explained;
         let significant = strong && size && implausible.is_empty();
         let only_implausible = strong && size && !implausible.is_empty();
@@ -367,7 +369,7 @@ pub fn diagnose(model: &Model, trips: &[Trip], settings: &DiagnoseSettings) -> D
             mean_abs_trip_error_pct: after,
             warnings,
             only_implausible,
-            values: fit.params.clone(),
+            values: ranked,
         })
     };
     // every candidate is fitted on its own, so they are fitted in parallel; the list keeps

@@ -12,8 +12,8 @@
 //!
 //! θ̃ = (M − S)⁻¹·M·θ̂ = θ̂ + (M − S)⁻¹·S·θ̂,   M = JᵀWJ,
 //!
-//! with J the Jacobian of the residuals at the fit, W the weights of its last pass (1/σ̂_c²
-//! per regime class), and S diagonal: for a noisy parameter j, S_jj = Σ_b w_b·N_b², N_b the
+//! with J the Jacobian of the residuals at the fit, W the weights at the fit (1/σ̂_c² per
+//! regime class, from the fit's residuals), and S diagonal: for a noisy parameter j, S_jj = Σ_b w_b·N_b², N_b the
 //! noise of J's column j in bin b. The fit is nonlinear in other parameters, but the
 //! effect's force is linear in θ_j with its zero at θ_j = 0, so the linearised form holds
 //! about the fit. N_b is the model's response in bin b when each interval's regressor is moved
@@ -138,7 +138,10 @@ pub fn columns(
         if offset + len > x.len() || offset + len > spec.len() {
             break;
         }
-        let scale = e.noisy_param().map_or(1.0, |j| spec[offset + j].scale);
+        let scale = e
+            .noisy_param()
+            .and_then(|j| spec.get(offset + j))
+            .map_or(1.0, |p| p.scale);
         out.extend(noisy_column(
             *e,
             offset,
@@ -157,6 +160,8 @@ pub fn columns(
 pub struct Corrected {
     pub params: Vec<f64>,
     pub sd: Vec<f64>,
+    /// The correlation matrix of the corrected estimator.
+    pub correlation: Vec<Vec<f64>>,
     /// What was done, per noisy parameter (its reliability, the value before and after; or
     /// why it was not corrected).
     pub notes: Vec<(usize, String)>,
@@ -244,11 +249,29 @@ where
             return Some(Corrected {
                 params: x.clone(),
                 sd: fit.sd.clone(),
+                correlation: fit.correlation.clone(),
                 notes,
             });
         }
     }
-    let a_inv = a.clone().cholesky()?.inverse();
+    let Some(chol) = a.clone().cholesky() else {
+        let notes = noisy
+            .iter()
+            .map(|c| {
+                (
+                    c.param,
+                    "not corrected for its regressor's noise: the fit's information less the noise's is not positive definite (the noise cannot be told from the other parameters)".to_string(),
+                )
+            })
+            .collect();
+        return Some(Corrected {
+            params: x.clone(),
+            sd: fit.sd.clone(),
+            correlation: fit.correlation.clone(),
+            notes,
+        });
+    };
+    let a_inv = chol.inverse();
     let u: DVector<f64> = DVector::from_fn(k, |j, _| x[j] / scale[j]);
     let delta = &a_inv * (&s * &u);
     let mut out = x.clone();
@@ -264,6 +287,20 @@ where
     let sd: Vec<f64> = (0..k)
         .map(|j| cov_c[(j, j)].max(0.0).sqrt() * scale[j])
         .collect();
+    let correlation: Vec<Vec<f64>> = (0..k)
+        .map(|i| {
+            (0..k)
+                .map(|j| {
+                    let d = (cov_c[(i, i)] * cov_c[(j, j)]).sqrt();
+                    if d > 0.0 {
+                        cov_c[(i, j)] / d
+                    } else {
+                        fit.correlation[i][j]
+                    }
+                })
+                .collect()
+        })
+        .collect();
     for col in noisy {
         let j = col.param;
         let reliability = 1.0 - s[(j, j)] * m_inv[(j, j)];
@@ -278,6 +315,7 @@ where
     Some(Corrected {
         params: out,
         sd,
+        correlation,
         notes,
     })
 }
@@ -325,7 +363,7 @@ mod tests {
             *e += 2_000.0 * normal();
         }
         trip.curvature_noise_1pm2 = if replicate {
-            noise_replicate(&k1, &k2, |_| true)
+            noise_replicate(&k1, &k2, &vec![10.0; k1.len()], |_| true)
         } else {
             vec![0.0; k1.len()]
         };
@@ -381,7 +419,7 @@ mod tests {
             .map(|&ph| {
                 let mut t = trip(&model, &[(cornering, vec![2e-5])], ph);
                 let k: Vec<f64> = t.intervals.iter().map(|iv| iv.curvature_1pm).collect();
-                t.curvature_noise_1pm2 = noise_replicate(&k, &k, |_| true);
+                t.curvature_noise_1pm2 = noise_replicate(&k, &k, &vec![10.0; k.len()], |_| true);
                 t
             })
             .collect();
