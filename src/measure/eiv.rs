@@ -13,11 +13,11 @@
 //! θ̃ = (M − S)⁻¹·M·θ̂ = θ̂ + (M − S)⁻¹·S·θ̂,   M = JᵀWJ,
 //!
 //! with J the Jacobian of the residuals at the fit, W the weights at the fit (1/σ̂_c² per
-//! regime class, from the fit's residuals), and S diagonal: for a noisy parameter j, S_jj = Σ_b w_b·N_b², N_b the
-//! noise of J's column j in bin b. The fit is nonlinear in other parameters, but the
+//! regime class, from the fit's residuals), and S diagonal: for a noisy parameter j,
+//! S_jj = Σ_b w_b·N_b², N_b the noise of J's column j in bin b. The fit is nonlinear in other parameters, but the
 //! effect's force is linear in θ_j with its zero at θ_j = 0, so the linearised form holds
 //! about the fit. N_b is the model's response in bin b when each interval's regressor is moved
-//! by its noise replicate ([`noisy_column`]; the replicate's sums have the variance of the
+//! by its noise replicate (`noisy_column`; the replicate's sums have the variance of the
 //! regressor's noise, [`crate::measure::curvature::noise_replicate`]), per unit of θ_j: the
 //! noise of the wheel force carried to the battery through the drive at that interval's own
 //! operating point (1/η while driving, η_r in regeneration). The covariance follows as
@@ -26,6 +26,10 @@
 //! The correction is refused (the fit kept as it is, and said so) when the estimated noise
 //! leaves less than [`MIN_RELIABILITY`] of the regressor's information, λ_j =
 //! 1 − S_jj·(M⁻¹)_jj: the data then cannot tell the signal from its noise.
+//!
+//! On the generator the measured dilution explains only part of the cornering drag's low bias
+//! (docs/validation.md §7): the noise may also choose the cornering bins, which this does not
+//! correct.
 
 use nalgebra::{DMatrix, DVector};
 
