@@ -187,13 +187,15 @@ impl Setting<'_> {
         (set, spec)
     }
 
-    /// Fits `set` (the starting values in `spec`) on the channel's evidence.
+    /// Fits `set` (the starting values in `spec`) on the channel's evidence; with `report`,
+    /// also the values to report corrected for a noisy regressor ([`ClassedFit::reported`]).
     fn fit(
         &self,
         set: &EffectList,
         spec: &[Param],
         channel: Channel,
         classes: &Classes,
+        report: bool,
     ) -> (ClassedFit, Model) {
         let split = |x: &[f64]| split_values(set, x);
         let n = classes.len();
@@ -218,6 +220,9 @@ impl Setting<'_> {
             .unwrap_or_else(|_| self.base.clone());
         // the ranking is the maximum-likelihood fit's; the size it reports is corrected for a
         // noisy regressor, as calibrate's is (crate::measure::eiv)
+        if !report {
+            return (fit, with);
+        }
         let effects: Vec<&'static dyn Effect> = set.iter().map(|(e, _)| *e).collect();
         let evidence = crate::measure::eiv::Evidence {
             train: self.trips,
@@ -284,7 +289,7 @@ pub fn diagnose(model: &Model, trips: &[Trip], settings: &DiagnoseSettings) -> D
         (energy_classes.profile(&ev0.scaled()), model.clone())
     } else {
         let (set, spec) = setting.params(&[], true);
-        let (f, m) = setting.fit(&set, &spec, Channel::Energy, &energy_classes);
+        let (f, m) = setting.fit(&set, &spec, Channel::Energy, &energy_classes, false);
         (f.profile.min(energy_classes.profile(&ev0.scaled())), m)
     };
     let null_voltage = voltage_classes.profile(&v0);
@@ -306,7 +311,9 @@ pub fn diagnose(model: &Model, trips: &[Trip], settings: &DiagnoseSettings) -> D
         // a voltage effect is fitted alone: the energy effects do not change the voltage
         let refit_own = channel == Channel::Energy;
         let (set, all) = setting.params(&[effect], refit_own);
-        let (cf, with) = setting.fit(&set, &all, channel, classes);
+        // only the candidate's own values are reported: corrected when its regressor is noisy
+        let report = effect.noisy_param().is_some();
+        let (cf, with) = setting.fit(&set, &all, channel, classes, report);
         let at = all.len() - k;
         let mut fit = cf.fit.slice(at..all.len());
         // judged on the fit's own values; reported corrected for a noisy regressor
@@ -489,7 +496,7 @@ fn pair_look_ahead(
             return None;
         }
         let (set, spec) = setting.params(&[ea, eb], true);
-        let (cf, _) = setting.fit(&set, &spec, Channel::Energy, classes);
+        let (cf, _) = setting.fit(&set, &spec, Channel::Energy, classes, false);
         let at = spec.len() - ka - kb;
         let p = &cf.fit.params;
         let plausible = ea.implausible(&p[at..at + ka], &nom).is_empty()
