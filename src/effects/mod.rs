@@ -262,6 +262,16 @@ impl Param {
         }
     }
 
+    /// The scale a fit divides the parameter by: [`Param::scale`] when it is finite and
+    /// positive, else 1.
+    pub fn fit_scale(&self) -> f64 {
+        if self.scale.is_finite() && self.scale > 0.0 {
+            self.scale
+        } else {
+            1.0
+        }
+    }
+
     /// An angle in degrees (periodic), fitted from several starting directions.
     pub const fn angle(name: &'static str) -> Param {
         Param {

@@ -312,13 +312,9 @@ mod tests {
     /// A drive at 10 m/s: 1 km straight, then 1 km on a circle of radius 50 m, logged at 1 Hz
     /// with white position noise of `pos_sd_m` per axis and heading noise of `hdg_sd_deg`.
     fn noisy_drive(pos_sd_m: f64, hdg_sd_deg: f64, seed: u64) -> (Telemetry, Vec<f64>) {
-        use rand::{Rng, SeedableRng};
+        use rand::SeedableRng;
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
-        // a standard normal deviate (Box–Muller)
-        let normal = |rng: &mut rand_chacha::ChaCha8Rng| {
-            let (u1, u2): (f64, f64) = (1.0 - rng.gen::<f64>(), rng.gen());
-            (-2.0 * u1.ln()).sqrt() * (2.0 * std::f64::consts::PI * u2).cos()
-        };
+        let normal = crate::measure::synth::normal;
         let (v, r, n) = (10.0, 50.0, 201);
         let (mut lat, mut lon, mut head) = (vec![], vec![], vec![]);
         let lat0: f64 = 48.0;
@@ -402,12 +398,9 @@ mod tests {
         // average over two intervals, as a heading difference makes it) and twice as large
         // where the path curves: the sums of the replicate over windows of 10 intervals, with
         // weights, have the variance of the sums of the product's noise
-        use rand::{Rng, SeedableRng};
+        use rand::SeedableRng;
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
-        let mut normal = move || {
-            let (u1, u2): (f64, f64) = (1.0 - rng.gen::<f64>(), rng.gen());
-            (-2.0 * u1.ln()).sqrt() * (2.0 * std::f64::consts::PI * u2).cos()
-        };
+        let mut normal = move || crate::measure::synth::normal(&mut rng);
         let n = 40_000;
         let (mut k, mut k1, mut k2) = (vec![], vec![], vec![]);
         let (mut z1, mut z2) = (normal(), normal());
@@ -445,12 +438,9 @@ mod tests {
         // ∝ 1/Δs², the channel's ∝ 1/Δs, so the ratio of the two changes by 3× between them;
         // the replicate, with a weight per band of Δs, keeps the variance of the product's
         // noise in each
-        use rand::{Rng, SeedableRng};
+        use rand::SeedableRng;
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
-        let mut normal = move || {
-            let (u1, u2): (f64, f64) = (1.0 - rng.gen::<f64>(), rng.gen());
-            (-2.0 * u1.ln()).sqrt() * (2.0 * std::f64::consts::PI * u2).cos()
-        };
+        let mut normal = move || crate::measure::synth::normal(&mut rng);
         let n = 40_000;
         let (mut k, mut k1, mut k2, mut ds) = (vec![], vec![], vec![], vec![]);
         for i in 0..n {

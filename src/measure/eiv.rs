@@ -145,7 +145,7 @@ pub fn columns(
         let scale = e
             .noisy_param()
             .and_then(|j| spec.get(offset + j))
-            .map_or(1.0, |p| p.scale);
+            .map_or(1.0, Param::fit_scale);
         out.extend(noisy_column(
             *e,
             offset,
@@ -192,16 +192,7 @@ where
     let r0 = residuals(x);
     let n = r0.len();
     let var = classes.variances(&r0);
-    let scale: Vec<f64> = params
-        .iter()
-        .map(|p| {
-            if p.scale.is_finite() && p.scale > 0.0 {
-                p.scale
-            } else {
-                1.0
-            }
-        })
-        .collect();
+    let scale: Vec<f64> = params.iter().map(Param::fit_scale).collect();
     // the Jacobian in natural units, by forward differences of a thousandth of each scale
     let mut jac = DMatrix::zeros(n, k);
     for j in 0..k {
@@ -240,9 +231,13 @@ where
     let m_inv = m.clone().try_inverse()?;
     let a = &m - &s;
     let mut notes = Vec::new();
-    for col in noisy {
+    // λ_j = 1 − S_jj·(M⁻¹)_jj of each noisy parameter, in the order of `noisy`
+    let reliability: Vec<f64> = noisy
+        .iter()
+        .map(|c| 1.0 - s[(c.param, c.param)] * m_inv[(c.param, c.param)])
+        .collect();
+    for (col, &reliability) in noisy.iter().zip(&reliability) {
         let j = col.param;
-        let reliability = 1.0 - s[(j, j)] * m_inv[(j, j)];
         if reliability.is_nan() || reliability < MIN_RELIABILITY {
             notes.push((
                 j,
@@ -305,9 +300,8 @@ where
                 .collect()
         })
         .collect();
-    for col in noisy {
+    for (col, reliability) in noisy.iter().zip(reliability) {
         let j = col.param;
-        let reliability = 1.0 - s[(j, j)] * m_inv[(j, j)];
         notes.push((
             j,
             format!(
@@ -326,7 +320,7 @@ where
 
 #[cfg(test)]
 mod tests {
-    use rand::{Rng, SeedableRng};
+    use rand::SeedableRng;
 
     use crate::effects::by_name;
     use crate::measure::calibrate::calibrate;
@@ -342,11 +336,7 @@ mod tests {
     /// bins).
     fn noisy(trip: &mut Trip, sigma: (f64, f64), seed: u64, replicate: bool) {
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
-        // a standard normal deviate (Box–Muller)
-        let mut normal = move || {
-            let (u1, u2): (f64, f64) = (1.0 - rng.gen::<f64>(), rng.gen());
-            (-2.0 * u1.ln()).sqrt() * (2.0 * std::f64::consts::PI * u2).cos()
-        };
+        let mut normal = move || crate::measure::synth::normal(&mut rng);
         let (mut k1, mut k2) = (Vec::new(), Vec::new());
         for iv in &mut trip.intervals {
             // noise where the path curves (the sources' ratio of noise the same everywhere)

@@ -159,13 +159,7 @@ where
 {
     let scale: Vec<f64> = params
         .iter()
-        .map(|p| {
-            if p.scale.is_finite() && p.scale > 0.0 {
-                p.scale
-            } else {
-                1.0
-            }
-        })
+        .map(crate::effects::Param::fit_scale)
         .collect();
     let to_u = |x: &[f64]| -> Vec<f64> { x.iter().zip(&scale).map(|(x, s)| x / s).collect() };
     let to_theta = |u: &[f64]| -> Vec<f64> { u.iter().zip(&scale).map(|(u, s)| u * s).collect() };

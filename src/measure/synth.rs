@@ -598,7 +598,7 @@ fn uniform(rng: &mut ChaCha8Rng, span: [f64; 2]) -> f64 {
 }
 
 /// Standard normal draw (Box–Muller).
-fn normal(rng: &mut ChaCha8Rng) -> f64 {
+pub(crate) fn normal(rng: &mut ChaCha8Rng) -> f64 {
     let u1: f64 = 1.0 - rng.gen::<f64>(); // (0, 1]
     let u2: f64 = rng.gen::<f64>();
     (-2.0 * u1.ln()).sqrt() * (2.0 * PI * u2).cos()
