@@ -180,6 +180,22 @@ section_measurement_dev() {
     rm -rf "$d"
 }
 
+section_sim_effects() {
+    say "docs/validation.md §7.2, docs/measurement.md and docs/guide.md: the calibrated twin's backward run against the truth of unseen trips"
+    local D=../shared/data/hidden-effects-dev-v2 d
+    if [[ ! -d "$D/case_02" ]]; then
+        echo "skipped: $D not found (the development cases live outside the repository)"
+        return
+    fi
+    run python3 scripts/sim-effects-check.py "$D" "$E"
+    run python3 scripts/sim-effects-check.py ../shared/data/hidden-effects-dev "$E"
+    d="$(mktemp -d)"
+    run "$E" explain --vehicle "$D/case_02/vehicle.json" --telemetry "$D"/case_02/trip_0[123].csv --out "$d/minibus-cal.toml" > /dev/null
+    run "$E" simulate --vehicle "$d/minibus-cal.toml" --cycle udds | head -9
+    run "$E" simulate --vehicle "$D/case_02/vehicle.json" --cycle udds | head -2
+    rm -rf "$d"
+}
+
 section_validation_generator() {
     say "docs/validation.md (independent generator): seeds 6 to 11 scored (the repeated loop, and seeds 8 to 11 with explain), and the cornering fits against the energy window (about 100 min)"
     local d c w

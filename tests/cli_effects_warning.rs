@@ -1,8 +1,9 @@
-//! A vehicle file's `[[effect]]` entries are folded by the measurement commands only; the
-//! simulations of a plan, a cycle or a track do not model them. Each simulating command must
-//! say so once, naming the effects (docs/measurement.md, "Effects in the simulations"), and
-//! a file without effects must get no such warning. The results are those of the vehicle
-//! without its effects, which the energy checks below pin down.
+//! A vehicle file's `[[effect]]` entries are folded by the measurement commands and, for
+//! those that are properties of the vehicle, by the backward run of `simulate --cycle`; the
+//! forward simulations of a plan or a track do not model them. Each command must say once
+//! what it leaves out, naming the effects (docs/measurement.md, "Effects in the
+//! simulations"), and a file without effects must get no such warning. The energy checks
+//! below pin down what is and is not modelled.
 
 use std::process::{Command, Output};
 
@@ -33,22 +34,13 @@ fn energy_j(json: &[u8]) -> f64 {
 }
 
 const AUX: &str = "\n[[effect]]\nname = \"aux\"\nparams = { extra_w = 2000.0 }\n";
+const HEATER: &str =
+    "\n[[effect]]\nname = \"heater\"\nparams = { heat_w_per_k = 100.0, cool_w_per_k = 40.0 }\n";
 const PAYLOAD: &str = "\n[[effect]]\nname = \"payload\"\nparams = { extra_mass_kg = 30.0 }\n";
 
 #[test]
-fn simulate_names_the_effects_it_leaves_out_for_a_simple_ev() {
+fn simulate_cycle_models_the_vehicle_properties_and_names_what_it_leaves_out() {
     let dir = tempfile::tempdir().unwrap();
-    let file = with_effect(&dir, "compact-bev", AUX);
-    let with = run(&["simulate", "--vehicle", &file, "--cycle", "udds", "--json"]);
-    assert!(with.status.success(), "{}", text(&with.stderr));
-    let err = text(&with.stderr);
-    assert_eq!(err.lines().count(), 1, "one warning line: {err}");
-    assert!(
-        err.starts_with(&format!("warning: {file}: `simulate`")),
-        "{err}"
-    );
-    assert!(err.contains("(aux)"), "{err}");
-    // the results are the vehicle's without the effect (the warning is true)
     let bare = run(&[
         "simulate",
         "--vehicle",
@@ -63,7 +55,67 @@ fn simulate_names_the_effects_it_leaves_out_for_a_simple_ev() {
         "no warning for a preset: {}",
         text(&bare.stderr)
     );
-    assert_eq!(energy_j(&with.stdout), energy_j(&bare.stdout));
+    // a constant load is modelled: exactly 2 000 W over the cycle's 1 369 s more
+    let file = with_effect(&dir, "compact-bev", AUX);
+    let with = run(&["simulate", "--vehicle", &file, "--cycle", "udds", "--json"]);
+    assert!(with.status.success(), "{}", text(&with.stderr));
+    assert!(with.stderr.is_empty(), "{}", text(&with.stderr));
+    let added = energy_j(&with.stdout) - energy_j(&bare.stdout);
+    assert!((added - 2000.0 * 1369.0).abs() < 1e-3, "{added}");
+    let shown = run(&["simulate", "--vehicle", &file, "--cycle", "udds"]);
+    assert!(text(&shown.stdout).contains("effects modelled  aux"));
+    // a heater needs the ambient temperature: left out without it, with one warning
+    let file = with_effect(&dir, "compact-bev", &format!("{AUX}{HEATER}"));
+    let untold = run(&["simulate", "--vehicle", &file, "--cycle", "udds", "--json"]);
+    let err = text(&untold.stderr);
+    assert!(untold.status.success(), "{err}");
+    assert_eq!(err.lines().count(), 1, "one warning line: {err}");
+    assert!(
+        err.starts_with(&format!("warning: {file}: `simulate --cycle` leaves out")),
+        "{err}"
+    );
+    assert!(
+        err.contains("heater: ") && err.contains("--ambient-c"),
+        "{err}"
+    );
+    assert_eq!(energy_j(&untold.stdout), energy_j(&with.stdout));
+    let told = run(&[
+        "simulate",
+        "--vehicle",
+        &file,
+        "--cycle",
+        "udds",
+        "--ambient-c",
+        "-5",
+        "--json",
+    ]);
+    assert!(told.status.success(), "{}", text(&told.stderr));
+    assert!(told.stderr.is_empty(), "{}", text(&told.stderr));
+    let heater = energy_j(&told.stdout) - energy_j(&with.stdout);
+    assert!((heater - 100.0 * 25.0 * 1369.0).abs() < 1e-3, "{heater}");
+}
+
+#[test]
+fn ambient_c_is_checked_and_only_for_backward_mode() {
+    let bad = run(&[
+        "simulate",
+        "--vehicle",
+        "compact-bev",
+        "--cycle",
+        "udds",
+        "--ambient-c",
+        "95",
+    ]);
+    assert!(!bad.status.success());
+    let err = text(&bad.stderr);
+    assert!(err.contains("ambient_c"), "{err}");
+    let forward = run(&["simulate", "--vehicle", "sem-uc", "--ambient-c", "10"]);
+    assert!(!forward.status.success());
+    assert!(
+        text(&forward.stderr).contains("backward mode"),
+        "{}",
+        text(&forward.stderr)
+    );
 }
 
 #[test]

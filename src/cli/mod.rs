@@ -41,16 +41,21 @@ pub fn load_vehicle(arg: &str) -> Result<Vehicle> {
     }
 }
 
-/// [`load_vehicle`] for a command that simulates the vehicle on a plan, a cycle or a track
-/// (`command`: its name). The simulations do not model a file's `[[effect]]`s (only the
-/// measurement commands fold them), so such a file gets one warning that names them, rather
-/// than results that silently leave them out.
+/// [`load_vehicle`] for a command that simulates the vehicle forward, on a plan or a track
+/// (`command`: its name). Those simulations do not model a file's `[[effect]]`s (the
+/// backward run of `simulate --cycle` and the measurement commands fold them), so such a
+/// file gets one warning that names them, rather than results that silently leave them out.
 pub fn load_vehicle_to_simulate(arg: &str, command: &str) -> Result<Vehicle> {
     let vehicle = load_vehicle(arg)?;
-    if let Some(w) = unmodelled_effects_warning(&vehicle, arg, command) {
+    warn_unmodelled_effects(&vehicle, arg, command);
+    Ok(vehicle)
+}
+
+/// Prints [`unmodelled_effects_warning`] on stderr, if any.
+pub fn warn_unmodelled_effects(vehicle: &Vehicle, arg: &str, command: &str) {
+    if let Some(w) = unmodelled_effects_warning(vehicle, arg, command) {
         eprintln!("{w}");
     }
-    Ok(vehicle)
 }
 
 /// The warning of [`load_vehicle_to_simulate`], or `None` when the file lists no effect.
@@ -58,7 +63,7 @@ pub fn unmodelled_effects_warning(vehicle: &Vehicle, arg: &str, command: &str) -
     let names = vehicle.effect_names();
     (!names.is_empty()).then(|| {
         format!(
-            "warning: {arg}: `{command}` does not model the vehicle file's effects ({}): its results leave them out (compare, diagnose, calibrate and explain apply them; docs/measurement.md, \"Effects in the simulations\")",
+            "warning: {arg}: `{command}` does not model the vehicle file's effects ({}): its results leave them out (a backward run, `simulate --cycle`, models those that are properties of the vehicle; compare, diagnose, calibrate and explain apply them all; docs/measurement.md, \"Effects in the simulations\")",
             names.join(", ")
         )
     })

@@ -53,6 +53,11 @@ pub struct SimulateArgs {
     /// Battery current limit [A] (default: the pack's maximum).
     #[arg(long, allow_negative_numbers = true)]
     pub current_limit_a: Option<f64>,
+    /// Ambient temperature [°C] that the vehicle file's temperature-dependent effects (heater,
+    /// climate, ambient_road_load) are modelled at in backward mode; without it they are
+    /// left out, and so named (docs/measurement.md, "Effects in the simulations").
+    #[arg(long, allow_negative_numbers = true)]
+    pub ambient_c: Option<f64>,
     /// Write the full trace (every signal at every step) to this CSV file.
     #[arg(long)]
     pub out: Option<PathBuf>,
@@ -66,7 +71,14 @@ pub struct SimulateArgs {
 }
 
 pub fn run(args: &SimulateArgs, out: &mut dyn Write) -> Result<()> {
-    let vehicle = super::load_vehicle_to_simulate(&args.vehicle, "simulate")?;
+    let vehicle = super::load_vehicle(&args.vehicle)?;
+    let backward = args.cycle.is_some() && args.policy.is_none() && args.route.is_none();
+    if !backward {
+        if args.ambient_c.is_some() {
+            anyhow::bail!("--ambient-c is for backward mode (--cycle without --policy or --route): only a backward run models the vehicle file's effects");
+        }
+        super::warn_unmodelled_effects(&vehicle, &args.vehicle, "simulate");
+    }
     if args.policy.is_some() || args.route.is_some() {
         return run_driven(args, &vehicle, out);
     }
@@ -74,6 +86,7 @@ pub fn run(args: &SimulateArgs, out: &mut dyn Write) -> Result<()> {
         step_s: args.step_s.unwrap_or(ecotwin::sim::DEFAULT_STEP_S),
         record_trace: args.out.is_some() || args.plot.is_some(),
         current_limit_a: args.current_limit_a,
+        ambient_c: args.ambient_c,
         ..SimOptions::default()
     };
     opts.validate()?;
@@ -94,6 +107,13 @@ pub fn run(args: &SimulateArgs, out: &mut dyn Write) -> Result<()> {
             None => trace.road(args.elevation_smoothing_m)?,
         };
         let (summary, trace) = simulate_backward(&vehicle, &trace, road.as_ref(), &opts)?;
+        if !summary.effects_left_out.is_empty() {
+            eprintln!(
+                "warning: {}: `simulate --cycle` leaves out effects of the vehicle file: {} (docs/measurement.md, \"Effects in the simulations\")",
+                args.vehicle,
+                summary.effects_left_out.join("; ")
+            );
+        }
         (summary, trace, road)
     } else {
         let track = super::load_track(args.track.as_deref().unwrap_or(presets::DEFAULT_TRACK))?;
@@ -380,6 +400,12 @@ pub fn print_summary(s: &Summary, out: &mut dyn Write) -> Result<()> {
             "  peak battery      {:>10.2} A  ({limit})",
             s.max_battery_current_a
         )?,
+    }
+    if !s.effects_modelled.is_empty() {
+        writeln!(out, "  effects modelled  {}", s.effects_modelled.join(", "))?;
+    }
+    for l in &s.effects_left_out {
+        writeln!(out, "  effect left out   {l}")?;
     }
     writeln!(out, "  final SoC         {:>10.4}", s.final_soc)?;
     writeln!(

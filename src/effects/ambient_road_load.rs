@@ -47,6 +47,9 @@ impl Effect for AmbientRoadLoad {
         "residual force while moving that grows with v² and with a constant part, larger on \
          cold trips than on warm ones (of one sign below 20 °C and the other above)"
     }
+    fn condition(&self) -> Option<super::Condition> {
+        Some(super::Condition::Ambient)
+    }
     fn params(&self) -> Vec<Param> {
         vec![Param::new("crr_temp_coeff_per_k", 0.0, 0.03, 0.008, 0.004)]
     }

@@ -53,6 +53,9 @@ impl Effect for Climate {
     fn signature(&self) -> &'static str {
         "residual power constant within a trip, growing faster than linearly with the gap between ambient and cabin temperature, in both directions"
     }
+    fn condition(&self) -> Option<super::Condition> {
+        Some(super::Condition::Ambient)
+    }
     fn params(&self) -> Vec<Param> {
         vec![
             Param::new("blower_w", 0.0, 1_500.0, 100.0, 100.0),

@@ -27,6 +27,9 @@ impl Effect for Cornering {
     fn signature(&self) -> &'static str {
         "residual only in curves, growing with the square of the lateral force (v² κ)²"
     }
+    fn condition(&self) -> Option<super::Condition> {
+        Some(super::Condition::Curvature)
+    }
     fn params(&self) -> Vec<Param> {
         vec![Param::new("drag_per_n", 0.0, 1e-3, 1e-6, 3e-05)]
     }

@@ -23,6 +23,9 @@ impl Effect for Heater {
     fn signature(&self) -> &'static str {
         "residual power constant within a trip, larger on cold (heating) or hot (cooling) trips"
     }
+    fn condition(&self) -> Option<super::Condition> {
+        Some(super::Condition::Ambient)
+    }
     fn params(&self) -> Vec<Param> {
         vec![
             Param::new("heat_w_per_k", 0.0, 2_000.0, 50.0, 50.0),

@@ -224,6 +224,24 @@ pub fn fold_all(set: &EffectSet, ivs: &[Interval], nominal: &Nominal, adjs: &mut
     }
 }
 
+/// Splits `set` for a SEM car: each effect that is one of the car's own parameters
+/// ([`Effect::absorb`]) is written into `car` and returned first; the others, to be folded
+/// into every interval, second (each list in the order of `set`).
+pub fn split_absorbed(
+    set: &EffectSet<'static>,
+    car: &mut SemCarParams,
+) -> (EffectList, EffectList) {
+    let (mut absorbed, mut folded) = (Vec::new(), Vec::new());
+    for (e, p) in set {
+        if e.absorb(p, car) {
+            absorbed.push((*e, p.clone()));
+        } else {
+            folded.push((*e, p.clone()));
+        }
+    }
+    (absorbed, folded)
+}
+
 /// One parameter of an effect.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Param {
@@ -330,6 +348,35 @@ pub enum Channel {
     Voltage,
 }
 
+/// A condition of the day that an effect depends on beyond the vehicle and the path: a
+/// simulation of a plan or a cycle models the effect only when it is told the condition
+/// ([`crate::sim::effects::SimEffects`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Condition {
+    /// The ambient temperature (heating, cooling, air density and tyres in the cold): a
+    /// simulation takes it from `SimOptions::ambient_c` (`--ambient-c`).
+    Ambient,
+    /// The direction of travel against a wind: a cycle has no heading, and the wind is the
+    /// weather of the logged days.
+    Heading,
+    /// The path's curvature (a cornering drag): a simulation has it from a track with
+    /// positions (`--track`), not from a cycle's speeds.
+    Curvature,
+}
+
+impl Condition {
+    /// Why a simulation without the condition leaves the effect out, in words.
+    pub fn missing(self) -> &'static str {
+        match self {
+            Condition::Ambient => "it depends on the ambient temperature: give --ambient-c",
+            Condition::Heading => {
+                "it is the wind of the logged days and needs the direction of travel"
+            }
+            Condition::Curvature => "it needs the path's curvature: give a --track with curves",
+        }
+    }
+}
+
 /// A candidate physical effect.
 pub trait Effect: Sync + Send {
     /// Short name (`wind`, `aux`, …), as used on the command line and in files.
@@ -377,6 +424,12 @@ pub trait Effect: Sync + Send {
     /// place against the nested model as the nested model did against none (default: none).
     fn contains(&self) -> &'static [&'static str] {
         &[]
+    }
+    /// A condition of the day beyond the vehicle and the path that the effect depends on
+    /// (default: none: the effect is a property of the vehicle, modelled in every backward
+    /// simulation of it).
+    fn condition(&self) -> Option<Condition> {
+        None
     }
     /// The kinds of vehicle the effect applies to (default: the simple EV only).
     fn applies_to(&self, kind: ModelKind) -> bool {

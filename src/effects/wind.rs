@@ -37,6 +37,9 @@ impl Effect for Wind {
     fn signature(&self) -> &'static str {
         "residual force grows with speed and changes sign with heading (positive into the wind, negative downwind)"
     }
+    fn condition(&self) -> Option<super::Condition> {
+        Some(super::Condition::Heading)
+    }
     fn params(&self) -> Vec<Param> {
         vec![
             Param::new("speed_mps", 0.0, 25.0, 3.0, 3.0),

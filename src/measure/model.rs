@@ -12,7 +12,8 @@
 //! and `optimize` read as it is.
 
 use crate::effects::{
-    fold, fold_all, Adjust, Effect, EffectList, EffectSet, EffectSpec, Interval, ModelKind, Nominal,
+    fold, fold_all, split_absorbed, Adjust, Effect, EffectList, EffectSet, EffectSpec, Interval,
+    ModelKind, Nominal,
 };
 use crate::error::{Error, Result};
 use crate::vehicle::sem_car::PackPoint;
@@ -47,36 +48,14 @@ impl std::fmt::Debug for Model {
     }
 }
 
-/// What effects are told about a simple EV.
+/// What effects are told about a simple EV ([`SimpleEv::nominal`]).
 pub fn simple_nominal(ev: &SimpleEv) -> Nominal {
-    Nominal {
-        kind: ModelKind::SimpleEv,
-        mass_kg: ev.mass_kg,
-        cda_m2: ev.cda_m2,
-        crr: ev.crr,
-        air_density_kg_m3: ev.air_density_kg_m3,
-        aux_power_w: ev.aux_power_w,
-        drive_efficiency: ev.drive_efficiency,
-        regen_efficiency: ev.regen_efficiency,
-        battery_resistance_ohm: ev.battery_resistance_ohm,
-    }
+    ev.nominal()
 }
 
-/// What effects are told about a SEM car (its drive efficiency is the gear's; it has no
-/// regeneration and no auxiliary load of its own).
+/// What effects are told about a SEM car ([`SemCar::nominal`]).
 pub fn sem_nominal(car: &SemCar) -> Nominal {
-    let b = &car.battery;
-    Nominal {
-        kind: ModelKind::SemCar,
-        mass_kg: car.body.mass_kg(),
-        cda_m2: car.body.cda_m2,
-        crr: car.body.crr,
-        air_density_kg_m3: car.body.air_density_kg_m3,
-        aux_power_w: 0.0,
-        drive_efficiency: car.transmission.efficiency,
-        regen_efficiency: 0.0,
-        battery_resistance_ohm: b.thevenin(b.initial_soc, 0.0, 0.0).resistance_ohm,
-    }
+    car.nominal()
 }
 
 impl Model {
@@ -137,15 +116,10 @@ impl Model {
         }
         if let ModelVehicle::SemCar(car) = &self.vehicle {
             let mut params = car.params.clone();
-            let mut changed = false;
-            for (e, p) in extra {
-                if e.absorb(p, &mut params) {
-                    out.absorbed.push((*e, p.clone()));
-                    changed = true;
-                } else {
-                    out.effects.push((*e, p.clone()));
-                }
-            }
+            let (absorbed, folded) = split_absorbed(extra, &mut params);
+            let changed = !absorbed.is_empty();
+            out.absorbed.extend(absorbed);
+            out.effects.extend(folded);
             if changed {
                 let name = params.name.clone();
                 out.vehicle = ModelVehicle::SemCar(Box::new(SemCar::new(params, &name)?));

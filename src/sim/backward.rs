@@ -17,7 +17,7 @@
 
 use std::path::Path;
 
-use crate::effects::{Adjust, Interval};
+use crate::effects::Interval;
 use crate::error::{Error, Result};
 use crate::io::csv::NumericCsv;
 use crate::track::Track;
@@ -25,6 +25,7 @@ use crate::vehicle::body::GRAVITY_MPS2;
 use crate::vehicle::sem_car::PackPoint;
 use crate::vehicle::{Drivetrain, SemCar, Vehicle};
 
+use super::effects::SimEffects;
 use super::ledger::{Flow, Ledger};
 use super::trace::{Trace, TraceRow};
 use super::{km_per_kwh, EndReason, SimOptions, Summary};
@@ -256,17 +257,29 @@ pub fn simulate_backward(
         Some(r) => Road::Track(r),
         None => Road::Flat,
     };
-    Ok(match vehicle {
+    let curved = matches!(road, Road::Track(t) if t.max_curvature_1pm() > 0.0);
+    let effects = SimEffects::of(vehicle, opts.ambient_c, curved)?;
+    let (mut summary, trace) = match vehicle {
+        Vehicle::SimpleEv(ev) if !effects.folds_none() => {
+            super::backward_effects::backward_simple(ev, trace, road, opts, &effects)
+        }
         Vehicle::SimpleEv(ev) => backward_drivetrain(ev, trace, road, opts),
         Vehicle::PmsmEv(bus) => backward_drivetrain(bus.as_ref(), trace, road, opts),
-        Vehicle::SemCar(car) => backward_sem(car, trace, road, opts),
-    })
+        Vehicle::SemCar(car) => backward_sem(effects.car(car), trace, road, opts, &effects),
+    };
+    summary.effects_modelled = effects.modelled().iter().map(|n| n.to_string()).collect();
+    summary.effects_left_out = effects
+        .left_out()
+        .iter()
+        .map(|l| format!("{}: {}", l.name, l.reason))
+        .collect();
+    Ok((summary, trace))
 }
 
 /// The road of a backward run: a track followed from its start, or a flat straight road
 /// (elevation and curvature 0 everywhere: nothing to look up).
 #[derive(Clone, Copy)]
-enum Road<'a> {
+pub(super) enum Road<'a> {
     Track(&'a Track),
     Flat,
 }
@@ -285,7 +298,7 @@ impl Road<'_> {
     }
 
     /// Elevation at distance `s_m` [m].
-    fn elevation_m(self, s_m: f64) -> f64 {
+    pub(super) fn elevation_m(self, s_m: f64) -> f64 {
         self.at(s_m).0
     }
 
@@ -300,7 +313,7 @@ impl Road<'_> {
 
 /// The intervals of a trace on a road, for a vehicle of mass `mass_kg` (docs/model.md §11),
 /// with the index of each interval's first sample.
-struct Intervals<'a> {
+pub(super) struct Intervals<'a> {
     time_s: &'a [f64],
     speed_mps: &'a [f64],
     road: Road<'a>,
@@ -312,7 +325,7 @@ struct Intervals<'a> {
     at_s: (f64, f64),
 }
 
-fn intervals<'a>(trace: &'a SpeedTrace, road: Road<'a>, mass_kg: f64) -> Intervals<'a> {
+pub(super) fn intervals<'a>(trace: &'a SpeedTrace, road: Road<'a>, mass_kg: f64) -> Intervals<'a> {
     let n = trace.time_s.len().min(trace.speed_mps.len());
     Intervals {
         time_s: &trace.time_s[..n],
@@ -352,14 +365,14 @@ impl Iterator for Intervals<'_> {
 
 /// Events that repeat over many intervals become one violation: how many, and the first.
 #[derive(Default)]
-struct Occurrences {
+pub(super) struct Occurrences {
     count: usize,
     first_t: f64,
     first_value: f64,
 }
 
 impl Occurrences {
-    fn note(&mut self, t: f64, value: f64) {
+    pub(super) fn note(&mut self, t: f64, value: f64) {
         if self.count == 0 {
             self.first_t = t;
             self.first_value = value;
@@ -367,26 +380,74 @@ impl Occurrences {
         self.count += 1;
     }
 
-    fn report(&self, violations: &mut Vec<String>, text: impl Fn(usize, f64, f64) -> String) {
+    pub(super) fn report(
+        &self,
+        violations: &mut Vec<String>,
+        text: impl Fn(usize, f64, f64) -> String,
+    ) {
         if self.count > 0 {
             violations.push(text(self.count, self.first_t, self.first_value));
         }
     }
 }
 
-/// Run totals that, with the ledger, make a [`Summary`].
-struct Totals {
-    distance_m: f64,
-    time_s: f64,
-    max_ib: f64,
-    current_limit: f64,
-    min_cell_v: Option<f64>,
-    final_soc: f64,
-    dke: f64,
-    dpe: f64,
+/// What an EV backward run counted, for its violations.
+pub(super) struct EvCounts {
+    /// Intervals whose power the pack cannot deliver, and those beyond the drive's traction.
+    pub(super) undeliverable: usize,
+    pub(super) over: usize,
+    /// Time of the first such interval [s].
+    pub(super) first_bad_t: f64,
+    pub(super) empty: Occurrences,
+    pub(super) final_soc: f64,
+    /// Largest battery current and its limit [A].
+    pub(super) max_ib: f64,
+    pub(super) limit: f64,
 }
 
-fn finish(
+impl EvCounts {
+    /// The violations, each once with its count and first time.
+    pub(super) fn violations(&self) -> Vec<String> {
+        let mut violations = Vec::new();
+        let (first_bad, final_soc) = (self.first_bad_t, self.final_soc);
+        if self.undeliverable > 0 {
+            violations.push(format!(
+                "the pack cannot deliver the power asked in {} intervals (first at t = {first_bad:.1} s)",
+                self.undeliverable
+            ));
+        }
+        if self.over > 0 {
+            violations.push(format!(
+                "the trace asks for more tractive force than the drive can give in {} intervals (first at t = {first_bad:.1} s)",
+                self.over
+            ));
+        }
+        self.empty.report(&mut violations, |n, t, _| {
+            format!("battery empty: the state of charge falls below 0 at t = {t:.1} s and stays below for {n} intervals (final SoC {final_soc:.3})")
+        });
+        if self.max_ib > self.limit {
+            violations.push(format!(
+                "battery current {:.1} A above the {:.1} A limit",
+                self.max_ib, self.limit
+            ));
+        }
+        violations
+    }
+}
+
+/// Run totals that, with the ledger, make a [`Summary`].
+pub(super) struct Totals {
+    pub(super) distance_m: f64,
+    pub(super) time_s: f64,
+    pub(super) max_ib: f64,
+    pub(super) current_limit: f64,
+    pub(super) min_cell_v: Option<f64>,
+    pub(super) final_soc: f64,
+    pub(super) dke: f64,
+    pub(super) dpe: f64,
+}
+
+pub(super) fn finish(
     vehicle: &str,
     road: Road,
     trace_name: &str,
@@ -425,6 +486,8 @@ fn finish(
         delta_potential_j: t.dpe,
         balance_error_j: chem - (t.dke + t.dpe + ledger.total_loss_j()),
         steps: 0,
+        effects_modelled: Vec::new(),
+        effects_left_out: Vec::new(),
     }
 }
 
@@ -525,29 +588,19 @@ fn backward_drivetrain_recording<D: Drivetrain + ?Sized, const RECORD: bool>(
             });
         }
     }
-    let mut violations = Vec::new();
-    if undeliverable > 0 {
-        violations.push(format!(
-            "the pack cannot deliver the power asked in {undeliverable} intervals (first at t = {first_bad:.1} s)"
-        ));
-    }
-    if over > 0 {
-        violations.push(format!(
-            "the trace asks for more tractive force than the drive can give in {over} intervals (first at t = {first_bad:.1} s)"
-        ));
-    }
-    let final_soc = pack.soc;
-    empty.report(&mut violations, |n, t, _| {
-        format!("battery empty: the state of charge falls below 0 at t = {t:.1} s and stays below for {n} intervals (final SoC {final_soc:.3})")
-    });
+    let limit = opts.current_limit_a.unwrap_or(d.pack_limits().max_a);
+    let counts = EvCounts {
+        undeliverable,
+        over,
+        first_bad_t: first_bad,
+        empty,
+        final_soc: pack.soc,
+        max_ib,
+        limit,
+    };
+    let mut violations = counts.violations();
     let n = trace.speed_mps.len();
     let dke = 0.5 * m_eff * (trace.speed_mps[n - 1].powi(2) - trace.speed_mps[0].powi(2));
-    let limit = opts.current_limit_a.unwrap_or(d.pack_limits().max_a);
-    if max_ib > limit {
-        violations.push(format!(
-            "battery current {max_ib:.1} A above the {limit:.1} A limit"
-        ));
-    }
     if let Some((lo, _)) = d.cell_voltage_limits_v() {
         if min_cell_v < lo {
             violations.push(format!(
@@ -573,7 +626,7 @@ fn backward_drivetrain_recording<D: Drivetrain + ?Sized, const RECORD: bool>(
 
 /// Wheel power over DC power while driving, DC power over wheel power while braking (the
 /// drive's efficiency in the trace); 0 when no power flows.
-fn drivetrain_efficiency(wheel_w: f64, dc_w: f64) -> f64 {
+pub(super) fn drivetrain_efficiency(wheel_w: f64, dc_w: f64) -> f64 {
     if wheel_w > 0.0 && dc_w > 0.0 {
         wheel_w / dc_w
     } else if wheel_w < 0.0 && dc_w < 0.0 {
@@ -583,11 +636,14 @@ fn drivetrain_efficiency(wheel_w: f64, dc_w: f64) -> f64 {
     }
 }
 
+/// Backward run of the SEM car through its one power function, [`SemCar::interval_power`],
+/// with the changes of the vehicle file's effects folded into every interval.
 fn backward_sem(
     car: &SemCar,
     trace: &SpeedTrace,
     road: Road,
     opts: &SimOptions,
+    effects: &SimEffects,
 ) -> (Summary, Trace) {
     let m = car.body.mass_kg();
     let m_eff = car.engaged_mass_kg();
@@ -603,13 +659,18 @@ fn backward_sem(
     let mut empty = Occurrences::default();
     let mut first_over = 0.0;
     let mut ib_prev = 0.0;
-    for (k, iv) in intervals(trace, road, m) {
+    // the kinetic energy of an effect's extra mass, Σ Δm·a·Δs (= ½·Δm·Δ(v²) for a constant Δm)
+    let mut extra_dke = 0.0;
+    for (k, mut iv) in intervals(trace, road, m) {
         let pack = PackPoint {
             soc,
             v_rc_v: v_rc,
             previous_current_a: ib_prev,
         };
-        let p = car.interval_power(&iv, &Adjust::default(), &pack);
+        let adj = effects.adjust(&mut iv);
+        let p = car.interval_power(&iv, &adj, &pack);
+        l.add(Flow::Effects, adj.force_n * iv.ds_m);
+        extra_dke += adj.mass_kg * iv.accel_mps2 * iv.ds_m;
         let dt = iv.dt_s;
         if p.over_throttle {
             if over_throttle == 0 {
@@ -708,7 +769,8 @@ fn backward_sem(
         ));
     }
     let nt = trace.speed_mps.len();
-    let dke = 0.5 * m_eff * (trace.speed_mps[nt - 1].powi(2) - trace.speed_mps[0].powi(2));
+    let dke =
+        0.5 * m_eff * (trace.speed_mps[nt - 1].powi(2) - trace.speed_mps[0].powi(2)) + extra_dke;
     let totals = Totals {
         distance_m: s,
         time_s: trace.duration_s(),

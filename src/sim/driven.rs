@@ -460,6 +460,8 @@ pub fn run_driven<D: Drivetrain + ?Sized>(
         delta_potential_j: dpe,
         balance_error_j: chem - (dke + dpe + ledger.total_loss_j()),
         steps: tot.steps,
+        effects_modelled: Vec::new(),
+        effects_left_out: Vec::new(),
     };
     let time = t.max(1e-9);
     Ok(DrivenRun {

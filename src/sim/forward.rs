@@ -805,6 +805,8 @@ pub(super) fn run<S: ThrottleSource + ?Sized>(
         delta_potential_j: dpe,
         balance_error_j: balance,
         steps,
+        effects_modelled: Vec::new(),
+        effects_left_out: Vec::new(),
     };
     (summary, trace)
 }

@@ -31,10 +31,13 @@ pub enum Flow {
     Brake,
     RegenLoss,
     Aux,
+    /// Work against the extra wheel force ΔF of a vehicle file's effects (a cornering drag,
+    /// a speed-dependent rolling resistance: [`crate::sim::effects`]), ∫ΔF·v dt.
+    Effects,
 }
 
 /// Number of ledger entries.
-pub const FLOWS: usize = 14;
+pub const FLOWS: usize = 15;
 
 /// Loss entries with their report names (the keys of `losses_j`).
 pub const LOSSES: &[(Flow, &str)] = &[
@@ -49,6 +52,7 @@ pub const LOSSES: &[(Flow, &str)] = &[
     (Flow::Brake, "brake"),
     (Flow::RegenLoss, "regen"),
     (Flow::Aux, "aux"),
+    (Flow::Effects, "effects"),
 ];
 
 /// Cumulative energies [J] (or, used as rates, powers [W]).

@@ -7,8 +7,10 @@
 //! trigger, the time limit and the finish line — fall on step boundaries (docs/model.md §10).
 
 pub mod backward;
+mod backward_effects;
 pub mod closed_loop;
 pub mod driven;
+pub mod effects;
 pub mod forward;
 pub mod ledger;
 pub mod policy_problem;
@@ -51,6 +53,10 @@ pub struct SimOptions {
     pub initial_speed_mps: f64,
     /// A stop once per lap (the urban-concept rule), if any.
     pub lap_stop: Option<LapStop>,
+    /// Ambient temperature [°C] that the vehicle file's temperature-dependent effects (a
+    /// heater, a climate machine, an ambient road load) are modelled at in a backward run;
+    /// None: those effects are left out, and so named ([`effects::SimEffects`]).
+    pub ambient_c: Option<f64>,
 }
 
 /// The urban-concept stop: once in every lap the car brakes to rest at `position_m` from
@@ -108,9 +114,14 @@ impl Default for SimOptions {
             current_limit_a: None,
             initial_speed_mps: 0.0,
             lap_stop: None,
+            ambient_c: None,
         }
     }
 }
+
+/// Coldest and hottest ambient temperature of a simulation [°C] (docs/guide.md, "Limits").
+pub const MIN_AMBIENT_C: f64 = -50.0;
+pub const MAX_AMBIENT_C: f64 = 60.0;
 
 /// Shortest integration step [s] (docs/guide.md, "Limits").
 pub const MIN_STEP_S: f64 = 1e-4;
@@ -158,6 +169,9 @@ impl SimOptions {
                     format!("expected a battery current limit in (0, {MAX_CURRENT_LIMIT_A}] A"),
                 ));
             }
+        }
+        if let Some(t) = self.ambient_c {
+            check_range(c, "ambient_c", t, MIN_AMBIENT_C, MAX_AMBIENT_C)?;
         }
         check_range(c, "initial_speed_mps", self.initial_speed_mps, 0.0, 150.0)
     }
@@ -265,6 +279,12 @@ pub struct Summary {
     pub balance_error_j: f64,
     /// Integration steps taken.
     pub steps: usize,
+    /// The vehicle file's `[[effect]]`s this run models ([`effects::SimEffects`]).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub effects_modelled: Vec<String>,
+    /// The file's effects this run leaves out, each as "name: why".
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub effects_left_out: Vec<String>,
 }
 
 impl Summary {

@@ -54,8 +54,10 @@ impl Vehicle {
 
     /// The `[[effect]]`s the vehicle file lists beyond the car's own parameters, by name.
     /// The measurement commands (`compare`, `diagnose`, `calibrate`, `explain`) fold them
-    /// into the model of a logged trip; the simulations of a plan or a cycle (forward,
-    /// backward, the DP, the GA, the driven bus) do not model them, and say so.
+    /// into the model of a logged trip, and the backward simulation of a cycle folds those
+    /// that are properties of the vehicle ([`crate::sim::effects::SimEffects`]); the forward
+    /// simulations of a plan (forward, the DP, the GA, the driven bus) do not model them,
+    /// and say so.
     pub fn effect_names(&self) -> Vec<&str> {
         let specs: &[crate::effects::EffectSpec] = match self {
             Vehicle::SemCar(c) => &c.params.effects,

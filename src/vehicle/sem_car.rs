@@ -18,7 +18,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::effects::{Adjust, Interval};
+use crate::effects::{Adjust, Interval, ModelKind, Nominal};
 use crate::error::Result;
 use crate::vehicle::battery::{Battery, BatteryParams};
 use crate::vehicle::body::{Body, RoadLoad, GRAVITY_MPS2};
@@ -310,6 +310,23 @@ impl SemCar {
         out.aux_w += standby_w;
         out.battery_w += standby_w;
         out
+    }
+
+    /// What effects are told about the car (its drive efficiency is the gear's; it has no
+    /// regeneration and no auxiliary load of its own).
+    pub fn nominal(&self) -> Nominal {
+        let b = &self.battery;
+        Nominal {
+            kind: ModelKind::SemCar,
+            mass_kg: self.body.mass_kg(),
+            cda_m2: self.body.cda_m2,
+            crr: self.body.crr,
+            air_density_kg_m3: self.body.air_density_kg_m3,
+            aux_power_w: 0.0,
+            drive_efficiency: self.transmission.efficiency,
+            regen_efficiency: 0.0,
+            battery_resistance_ohm: b.thevenin(b.initial_soc, 0.0, 0.0).resistance_ohm,
+        }
     }
 
     /// Validates every component and assembles the car.

@@ -32,7 +32,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::effects::{Adjust, Interval};
+use crate::effects::{Adjust, Interval, ModelKind, Nominal};
 use crate::error::{check_range, Result};
 use crate::vehicle::body::GRAVITY_MPS2;
 
@@ -147,6 +147,22 @@ impl SimpleEv {
             aero_n,
             climb_w,
             powers: self.adjusted_powers(wheel_w, adj, iv.known_aux_w),
+        }
+    }
+
+    /// What effects are told about the vehicle (its nominal values, for bounds, explanations
+    /// and the equations of some effects).
+    pub fn nominal(&self) -> Nominal {
+        Nominal {
+            kind: ModelKind::SimpleEv,
+            mass_kg: self.mass_kg,
+            cda_m2: self.cda_m2,
+            crr: self.crr,
+            air_density_kg_m3: self.air_density_kg_m3,
+            aux_power_w: self.aux_power_w,
+            drive_efficiency: self.drive_efficiency,
+            regen_efficiency: self.regen_efficiency,
+            battery_resistance_ohm: self.battery_resistance_ohm,
         }
     }
 
