@@ -196,6 +196,21 @@ section_sim_effects() {
     rm -rf "$d"
 }
 
+section_validation_regen_limit() {
+    say "docs/validation.md §7 (a regeneration limit): seed 21 with the extra effect, both loops, and the cap without speed smoothing (about 25 min)"
+    local d c
+    d="$(mktemp -d)"
+    run python3 tools/hidden-gen/generate.py --cases 60 --seed 21 --out "$d/gen21" --two-effect-fraction 0.2 --trips 4 --extra-effects regen_limit | tail -3
+    run bash scripts/score-hidden-effects.sh "$d/gen21" "$E" | tail -16
+    SCORE_LOOP=explain run bash scripts/score-hidden-effects.sh "$d/gen21" "$E" | tail -16
+    printf '[speed_smoothing]\nenabled = false\n' > "$d/nosmooth.toml"
+    for c in case_037 case_038 case_057; do
+        run "$E" calibrate --vehicle "$d/gen21/$c/vehicle.json" --telemetry "$d/gen21/$c"/trip_0*.csv --effects regen_limit --out "$d/x.toml" | grep max_w
+        run "$E" calibrate --vehicle "$d/gen21/$c/vehicle.json" --telemetry "$d/gen21/$c"/trip_0*.csv --effects regen_limit --corrections "$d/nosmooth.toml" --out "$d/x.toml" | grep max_w
+    done
+    rm -rf "$d"
+}
+
 section_validation_generator() {
     say "docs/validation.md (independent generator): seeds 6 to 11 scored (the repeated loop, and seeds 8 to 11 with explain), and the cornering fits against the energy window (about 100 min)"
     local d c w

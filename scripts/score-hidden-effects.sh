@@ -24,6 +24,7 @@
 #   crr_speed   crr / v_ref_mps                 -> crr_per_mps
 #   regen_decel alpha                           -> alpha_mps2
 #   battery_r   (r_factor - 1) * battery_resistance_ohm -> extra_ohm
+#   regen_limit max_regen_w                     -> max_w  (generate.py --extra-effects)
 # A single-effect case's size is the first step's fit when that step names the effect; a
 # two-effect case's sizes are those of the last calibration (which refits all effects jointly).
 #
@@ -40,6 +41,7 @@ import glob, json, math, os, subprocess, sys, tempfile
 data_dir, binary = sys.argv[1], sys.argv[2]
 TOOL_NAME = {"battery_r": "battery_resistance"}
 EFFECTS = ["none", "wind", "aux", "heater", "payload", "cornering", "crr_speed", "regen_decel",
+           "regen_limit",
            "battery_resistance"]
 TOL = 0.25
 
@@ -81,6 +83,8 @@ def sizes(effect, ans, veh, fit):
         return p["alpha"], fit.get("alpha_mps2"), "m/s²"
     if effect == "battery_resistance":
         return ((p["r_factor"] - 1.0) * veh["battery_resistance_ohm"], fit.get("extra_ohm"), "Ω")
+    if effect == "regen_limit":
+        return p["max_regen_w"], fit.get("max_w"), "W"
     raise KeyError(effect)
 
 

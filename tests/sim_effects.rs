@@ -214,6 +214,7 @@ fn stacked_effects_close_the_energy_balance() {
         spec("cornering", &[4e-5]),
         spec("crr_speed", &[2e-4]),
         spec("regen_decel", &[0.3]),
+        spec("regen_limit", &[15_000.0]),
         spec("drive_efficiency", &[0.95]),
         spec("battery_resistance", &[0.02]),
         spec("ambient_road_load", &[0.006]),
@@ -237,6 +238,8 @@ fn stacked_effects_close_the_energy_balance() {
     assert_eq!(s.effects_left_out.len(), 1);
     assert!(s.effects_left_out[0].starts_with("wind: "));
     assert!(s.losses_j["effects"] > 0.0, "{:?}", s.losses_j);
+    // the regeneration cap sends hard braking to the friction brakes
+    assert!(s.losses_j["brake"] > 0.0, "{:?}", s.losses_j);
     // the terminal energy is the chemical energy less the internal loss
     let internal = s.losses_j["battery_internal"];
     assert!(rel(s.battery_chemical_energy_j - internal, s.energy_j) < 1e-9);

@@ -301,6 +301,7 @@ effect_tests! {
     cornering_is_diagnosed_and_calibrated => "cornering",
     crr_speed_is_diagnosed_and_calibrated => "crr_speed",
     regen_decel_is_diagnosed_and_calibrated => "regen_decel",
+    regen_limit_is_diagnosed_and_calibrated => "regen_limit",
     drive_efficiency_is_diagnosed_and_calibrated => "drive_efficiency",
     battery_resistance_is_diagnosed_and_calibrated => "battery_resistance",
     road_load_is_diagnosed_and_calibrated => "road_load",

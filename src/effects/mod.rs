@@ -20,6 +20,7 @@ pub mod drivetrain_loss;
 pub mod heater;
 pub mod payload;
 pub mod regen_decel;
+pub mod regen_limit;
 pub mod road_load;
 pub mod rolling;
 pub mod wind;
@@ -178,6 +179,9 @@ pub struct Adjust {
     pub regen_efficiency_factor: f64,
     /// Extra battery resistance [Ω].
     pub battery_resistance_ohm: f64,
+    /// Largest regenerated (charging) power of the drive [W] (infinite: no limit); braking
+    /// beyond it goes to the friction brakes.
+    pub regen_cap_w: f64,
     /// Replace rolling + aero by f0 + f1·v + f2·v² [N, N·s/m, N·s²/m²].
     pub road_load: Option<[f64; 3]>,
 }
@@ -191,6 +195,7 @@ impl Default for Adjust {
             drive_efficiency_factor: 1.0,
             regen_efficiency_factor: 1.0,
             battery_resistance_ohm: 0.0,
+            regen_cap_w: f64::INFINITY,
             road_load: None,
         }
     }
@@ -472,6 +477,7 @@ pub static REGISTRY: &[&dyn Effect] = &[
     &cornering::Cornering,
     &crr_speed::CrrSpeed,
     &regen_decel::RegenDecel,
+    &regen_limit::RegenLimit,
     &drive_efficiency::DriveEfficiency,
     &battery_resistance::BatteryResistance,
     &road_load::RoadLoad,

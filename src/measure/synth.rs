@@ -388,6 +388,7 @@ pub fn effect_with_params(
         "cornering" => &[("drag_per_n", 1.0 / 30_000.0)],
         "crr_speed" => &[("crr_per_mps", 3e-4)],
         "regen_decel" => &[("alpha_mps2", 0.3)],
+        "regen_limit" => &[("max_w", 12_000.0)],
         "drive_efficiency" => &[("factor", 0.85)],
         "battery_resistance" => &[("extra_ohm", 0.15)],
         "ambient_road_load" => &[("crr_temp_coeff_per_k", 0.012)],

@@ -7,14 +7,15 @@
 //! F = F_roll + F_aero + (m·(1 + f_rot) + Δm)·a + ΔF,    F_roll, F_aero at mass m + Δm
 //!                                                       (or f0 + f1·v̄, f2·v̄²)
 //! P_wheel = F·v̄ + (m + Δm)·g·Δh/Δt
-//! P_batt = P_wheel/(η_d·k_d) or P_wheel·η_r·k_r,  + P_aux + ΔP_aux
+//! P_batt = P_wheel/(η_d·k_d) or max(P_wheel·η_r·k_r, −P_cap),  + P_aux + ΔP_aux
 //! I = (OCV − √(OCV² − 4·(R + ΔR)·P_batt)) / (2·(R + ΔR))
 //! ```
 //!
 //! The ledger books ΔF·Δs as [`Flow::Effects`], the extra mass's kinetic energy with the
 //! vehicle's, and the extra resistance's loss as battery-internal loss, so that the balance
 //! E_chemical = ΔKE + ΔPE + Σ losses closes as in the run without effects. A simple EV
-//! regenerates without limit (its pack has none): no power goes to the friction brake. A
+//! regenerates without limit (its pack has none) unless a `regen_limit` effect caps it: the
+//! braking beyond the cap is booked as friction-brake loss. A
 //! vehicle without effects takes the drivetrain path of `backward.rs`, whose results this
 //! path reproduces (a test holds them together).
 
@@ -68,6 +69,7 @@ pub(super) fn backward_simple(
         l.add(Flow::BatteryInternal, (e * ib - p_batt) * dt);
         l.add(Flow::Drivetrain, p.powers.drive_loss_w * dt);
         l.add(Flow::RegenLoss, p.powers.regen_loss_w * dt);
+        l.add(Flow::Brake, p.powers.brake_w * dt);
         l.add(Flow::Aux, aux_w * dt);
         l.add(Flow::Rolling, p.rolling_n * iv.ds_m);
         l.add(Flow::Aero, p.aero_n * iv.ds_m);

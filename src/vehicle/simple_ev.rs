@@ -20,7 +20,8 @@
 //! ```text
 //! F = F_roll + F_aero + (m·(1 + f_rot) + Δm)·a + ΔF,     F_roll, F_aero at mass m + Δm
 //! P_wheel = F·v̄ + (m + Δm)·g·Δh/Δt
-//! P_batt = P_wheel/(η_d·k_d) (P_wheel > 0),  P_wheel·η_r·k_r (else)  + P_aux + P_known + ΔP_aux
+//! P_batt = P_wheel/(η_d·k_d) (P_wheel > 0),  max(P_wheel·η_r·k_r, −P_cap) (else)
+//!          + P_aux + P_known + ΔP_aux
 //! ```
 //!
 //! with P_known a logged auxiliary load (heater, A/C; 0 in simulation).
@@ -106,8 +107,11 @@ pub struct SimplePowers {
     pub battery_w: f64,
     /// Drive loss P/η − P while driving.
     pub drive_loss_w: f64,
-    /// Regen loss |P|·(1 − η_r) while braking.
+    /// Regen loss |P|·(1 − η_r) while braking (of the part the drive regenerates).
     pub regen_loss_w: f64,
+    /// Wheel braking power beyond a regeneration limit, taken by the friction brakes
+    /// (`Adjust::regen_cap_w`; 0 without one).
+    pub brake_w: f64,
 }
 
 /// Every power of one interval [W] (forces [N]), from [`SimpleEv::interval_power`].
@@ -215,14 +219,24 @@ impl SimpleEv {
                 battery_w: dc + aux,
                 drive_loss_w: dc - wheel_w,
                 regen_loss_w: 0.0,
+                brake_w: 0.0,
             }
         } else {
-            let dc = wheel_w * self.regen_efficiency * adj.regen_efficiency_factor;
+            let eta = self.regen_efficiency * adj.regen_efficiency_factor;
+            let regen = wheel_w * eta;
+            // a regeneration limit: the drive returns at most the cap, the brakes take the rest
+            let dc = regen.max(-adj.regen_cap_w);
+            let brake_w = if dc > regen && eta > 0.0 {
+                (dc - regen) / eta
+            } else {
+                0.0
+            };
             SimplePowers {
                 wheel_w,
                 battery_w: dc + aux,
                 drive_loss_w: 0.0,
-                regen_loss_w: dc - wheel_w,
+                regen_loss_w: dc - wheel_w - brake_w,
+                brake_w,
             }
         }
     }
@@ -310,6 +324,47 @@ impl SimpleEv {
 #[cfg(test)]
 mod tests {
     use crate::vehicle::{presets, Vehicle};
+
+    /// A regeneration cap holds the battery power at −P_cap in hard braking and sends the
+    /// rest to the brakes: wheel power + losses + brake = DC power, on both sides of it.
+    #[test]
+    fn a_regen_cap_sends_the_excess_to_the_brakes() {
+        let Vehicle::SimpleEv(ev) = presets::vehicle("minibus-ev").unwrap() else {
+            unreachable!()
+        };
+        let adj = crate::effects::Adjust {
+            regen_cap_w: 10_000.0,
+            ..crate::effects::Adjust::default()
+        };
+        let iv = crate::effects::Interval {
+            dt_s: 1.0,
+            speed_mps: 12.0,
+            ds_m: 12.0,
+            mass_kg: ev.mass_kg,
+            ..crate::effects::Interval::default()
+        };
+        for accel in [-0.1, -0.5, -2.0] {
+            let iv = crate::effects::Interval {
+                accel_mps2: accel,
+                ..iv
+            };
+            let free = ev
+                .interval_power(&iv, &crate::effects::Adjust::default())
+                .powers;
+            let p = ev.interval_power(&iv, &adj).powers;
+            let dc = p.battery_w - ev.aux_power_w;
+            assert!(dc >= -10_000.0 - 1e-9, "{accel}: {p:?}");
+            assert!((p.wheel_w + p.drive_loss_w + p.regen_loss_w + p.brake_w - dc).abs() < 1e-9);
+            if free.battery_w - ev.aux_power_w < -10_000.0 {
+                assert!(
+                    (dc + 10_000.0).abs() < 1e-9 && p.brake_w > 0.0,
+                    "{accel}: {p:?}"
+                );
+            } else {
+                assert_eq!(p, free, "below the cap nothing changes");
+            }
+        }
+    }
 
     /// `wheel_power_for_battery_w` inverts `powers` on both sides of zero.
     #[test]

@@ -22,12 +22,21 @@ Effects (names and answer-key parameters as in the development set's README):
 | crr_speed | v_ref_mps | 10-40 m/s |
 | regen_decel | alpha | 0.2-0.6 m/s² |
 | battery_r | r_factor | 1.5-3.0 |
+
+Extra effects, drawn only when named with `--extra-effects` (so that the sets of the commands
+above stay as they were):
+
+| effect | parameter | range |
+|---|---|---|
+| regen_limit | max_regen_w (largest regenerated battery power) | 4-10 W per kg of the vehicle's mass |
 """
 
 import math
 
 EFFECTS = ("wind", "aux", "heater", "payload", "cornering", "crr_speed", "regen_decel",
            "battery_r")
+# effects drawn only when asked for (`generate.py --extra-effects`)
+EXTRA_EFFECTS = ("regen_limit",)
 
 V2_MINIBUS = {
     "name": "minibus-ev",
@@ -105,17 +114,21 @@ def draw_effect(rng, name, veh):
         return {"alpha": rng.uniform(0.2, 0.6)}
     if name == "battery_r":
         return {"r_factor": rng.uniform(1.5, 3.0)}
-    raise ValueError(f"unknown effect {name!r}; expected one of {', '.join(EFFECTS)}")
+    if name == "regen_limit":
+        return {"max_regen_w": rng.uniform(4.0, 10.0) * veh["mass_kg"]}
+    raise ValueError(f"unknown effect {name!r}; expected one of "
+                     f"{', '.join(EFFECTS + EXTRA_EFFECTS)}")
 
 
-def case_labels(rng, n_cases, two_fraction):
-    """Effect labels of the cases: singles (and "none") equally often, then pairs; shuffled."""
+def case_labels(rng, n_cases, two_fraction, effects=EFFECTS):
+    """Effect labels of the cases: singles (and "none") equally often, then pairs; shuffled.
+    `effects` is the pool (EFFECTS, plus any extra ones asked for)."""
     n_two = int(round(two_fraction * n_cases))
-    singles = ("none",) + EFFECTS
+    singles = ("none",) + tuple(effects)
     order = list(singles)
     rng.shuffle(order)
     labels = [(order[k % len(order)],) for k in range(n_cases - n_two)]
-    pairs = [(a, b) for i, a in enumerate(EFFECTS) for b in EFFECTS[i + 1:]]
+    pairs = [(a, b) for i, a in enumerate(effects) for b in effects[i + 1:]]
     rng.shuffle(pairs)
     labels += [tuple(rng.sample(pairs[k % len(pairs)], 2)) for k in range(n_two)]
     rng.shuffle(labels)

@@ -21,7 +21,8 @@ import time
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 
-from cases import EFFECTS, POWER_CAP_W, case_labels, draw_effect, draw_vehicle  # noqa: E402
+from cases import (EFFECTS, EXTRA_EFFECTS, POWER_CAP_W, case_labels, draw_effect,  # noqa: E402
+                   draw_vehicle)
 from route import random_route  # noqa: E402
 from sensors import HEADER, log_rows  # noqa: E402
 from trip import PackLimit, Truth, draw_driver, drive  # noqa: E402
@@ -141,14 +142,23 @@ def main(argv=None):
     ap.add_argument("--trips", type=_positive, default=4, help="trips per case [default 4]")
     ap.add_argument("--jobs", type=_positive, default=min(2, os.cpu_count() or 1),
                     help="worker processes [default: up to 2]")
+    ap.add_argument("--extra-effects", default="",
+                    help="comma-separated effects drawn besides the eight of the development set "
+                         f"(of: {', '.join(EXTRA_EFFECTS)}) [default: none]")
     ap.add_argument("--clean", action="store_true",
                     help="a perfect logger: no noise, rounding, dropouts, freezes or resets")
     args = ap.parse_args(argv)
     if os.path.exists(args.out) and os.listdir(args.out):
         ap.error(f"--out {args.out}: the folder exists and is not empty")
+    extra = tuple(e for e in args.extra_effects.split(",") if e)
+    unknown = [e for e in extra if e not in EXTRA_EFFECTS]
+    if unknown:
+        ap.error(f"--extra-effects: unknown {', '.join(unknown)}; expected any of "
+                 f"{', '.join(EXTRA_EFFECTS)}")
+    effect_pool = EFFECTS + extra
     os.makedirs(os.path.join(args.out, "answers"), exist_ok=True)
     labels = case_labels(random.Random(f"hidden-gen:{args.seed}:labels"), args.cases,
-                         args.two_effect_fraction)
+                         args.two_effect_fraction, effect_pool)
     jobs = [(args.seed, i + 1, lab, args.trips, args.clean, args.out)
             for i, lab in enumerate(labels)]
     t0 = time.time()
@@ -163,7 +173,7 @@ def main(argv=None):
     for _, eff, _ in done:
         counts[eff] = counts.get(eff, 0) + 1
     print(f"wrote {len(done)} cases to {args.out} in {time.time() - t0:.1f} s")
-    for eff in ("none",) + EFFECTS:
+    for eff in ("none",) + effect_pool:
         print(f"  {eff:12s} {counts.pop(eff, 0)}")
     print(f"  two effects  {sum(counts.values())}")
     return 0
@@ -172,7 +182,8 @@ def main(argv=None):
 def _readme(args, done):
     cmd = (f"python3 tools/hidden-gen/generate.py --cases {args.cases} --seed {args.seed} "
            f"--out {args.out} --two-effect-fraction {args.two_effect_fraction} "
-           f"--trips {args.trips}" + (" --clean" if args.clean else ""))
+           f"--trips {args.trips}" + (" --clean" if args.clean else "")
+           + (f" --extra-effects {args.extra_effects}" if args.extra_effects else ""))
     lines = [
         "# Hidden-effect telemetry (independent generator)",
         "",

@@ -109,6 +109,8 @@ class Truth:
         self.eta_d = veh["drive_efficiency"]
         self.eta_r = veh["regen_efficiency"]
         self.alpha = p["alpha"] if "regen_decel" in effects else None
+        # regen_limit: the drive returns at most this battery power; the brakes take the rest
+        self.regen_cap_w = p["max_regen_w"] if "regen_limit" in effects else math.inf
         heater = 0.0
         if "heater" in effects:
             heater = p["w_per_k"] * max(0.0, p["setpoint_c"] - ambient_c)
@@ -151,6 +153,7 @@ def drive(route, truth, nominal, drv, rng, duration_s, idle_start_s, idle_end_s)
     tload, ocv, rr = truth.load_w, truth.ocv_v, truth.r_ohm
     wind, wfrom = truth.wind_mps, truth.wind_from_rad
     pcap = truth.power_cap_w
+    rcap = truth.regen_cap_w
     nm, nme, ncda, ncrr = nominal.m_kg, nominal.m_eff_kg, nominal.cda_m2, nominal.crr
     netad, netar, nload = nominal.eta_d, nominal.eta_r, nominal.load_w
     kap, sgr, psis, xs, ys, zs = (route.kappa, route.sin_grade, route.psi_rad, route.x_m,
@@ -237,7 +240,7 @@ def drive(route, truth, nominal, drv, rng, duration_s, idle_start_s, idle_end_s)
             e_dloss += (p_l - p_w) * DT_S
         else:
             eta = (math.exp(-talpha / abs(a)) if a != 0.0 else 0.0) if talpha is not None else tetar
-            p_l = p_w * eta
+            p_l = max(p_w * eta, -rcap)
             e_rloss += (p_l - p_w) * DT_S
         p_l += tload
         disc = ocv * ocv - 4.0 * rr * p_l
