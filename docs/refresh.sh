@@ -181,7 +181,7 @@ section_measurement_dev() {
 }
 
 section_sim_effects() {
-    say "docs/validation.md §7.2, docs/measurement.md and docs/guide.md: the calibrated twin's backward run against the truth of unseen trips"
+    say "docs/validation.md §7.2, docs/measurement.md (Effects in the simulations) and docs/guide.md (backward mode): the calibrated twin's backward run"
     local D=../shared/data/hidden-effects-dev-v2 d
     if [[ ! -d "$D/case_02" ]]; then
         echo "skipped: $D not found (the development cases live outside the repository)"
@@ -190,9 +190,13 @@ section_sim_effects() {
     run python3 scripts/sim-effects-check.py "$D" "$E"
     run python3 scripts/sim-effects-check.py ../shared/data/hidden-effects-dev "$E"
     d="$(mktemp -d)"
-    run "$E" explain --vehicle "$D/case_02/vehicle.json" --telemetry "$D"/case_02/trip_0[123].csv --out "$d/minibus-cal.toml" > /dev/null
+    run "$E" synth --vehicle minibus-ev --effect aux --param extra_w=1500 --trips 4 --out "$d/synth-aux" | tail -1
+    run "$E" calibrate --vehicle "$d/synth-aux/vehicle.json" --telemetry "$d"/synth-aux/trip_*.csv --out "$d/minibus-cal.toml" | tail -4
     run "$E" simulate --vehicle "$d/minibus-cal.toml" --cycle udds | head -9
-    run "$E" simulate --vehicle "$D/case_02/vehicle.json" --cycle udds | head -2
+    run "$E" simulate --vehicle "$d/synth-aux/vehicle.json" --cycle udds | head -2
+    "$E" vehicle show bmw-i3 > "$d/i3-heater.toml"
+    printf '\n[[effect]]\nname = "heater"\nparams = { heat_w_per_k = 60.0, cool_w_per_k = 20.0 }\n' >> "$d/i3-heater.toml"
+    run "$E" simulate --vehicle "$d/i3-heater.toml" --cycle udds --ambient-c -5 | head -7
     rm -rf "$d"
 }
 
