@@ -141,6 +141,7 @@ section_validation_bmw() {
     local e="$PWD/$E"
     (
         cd "$d"
+        run "$e" diagnose --vehicle bmw-i3 --mapping bmw-i3 --ignore-logged-loads --telemetry TripA01.csv | sed '/^data corrections/,$d'
         run "$e" compare --vehicle bmw-i3 --mapping bmw-i3 --telemetry Trip*.csv
         run "$e" calibrate --vehicle bmw-i3 --mapping bmw-i3 --telemetry Trip*.csv --out cal.toml
         run "$e" calibrate --vehicle bmw-i3 --mapping bmw-i3 --telemetry Trip*.csv --effects road_load,aux --trip-payload-sd-kg 100 --out cal-payload.toml
@@ -156,6 +157,17 @@ section_validation_bmw() {
         run "$e" explain --vehicle bmw-i3 --mapping bmw-i3 --telemetry Trip*.csv --cv loo --out explained.toml
     )
     rm -rf "$d"
+}
+
+section_measurement_dev1() {
+    say "docs/measurement.md §3 (diagnose on the first development set, case_03)"
+    local D=../shared/data/hidden-effects-dev
+    if [[ ! -d "$D/case_03" ]]; then
+        echo "skipped: $D not found (the development cases live outside the repository)"
+        return
+    fi
+    local e="$PWD/$E"
+    (cd "$D" && run "$e" diagnose --vehicle case_03/vehicle.json --telemetry case_03/trip_01.csv case_03/trip_02.csv case_03/trip_03.csv | sed '/^data corrections/,$d')
 }
 
 section_measurement_dev() {
