@@ -253,12 +253,11 @@ pub fn simulate_backward(
         &format!("speed trace `{}`", trace.name),
         trace.time_s.len() as f64,
     )?;
+    let effects = SimEffects::of(vehicle, opts.ambient_c, road)?;
     let road = match road {
         Some(r) => Road::Track(r),
         None => Road::Flat,
     };
-    let curved = matches!(road, Road::Track(t) if t.max_curvature_1pm() > 0.0);
-    let effects = SimEffects::of(vehicle, opts.ambient_c, curved)?;
     let (mut summary, trace) = match vehicle {
         Vehicle::SimpleEv(ev) if !effects.folds_none() => {
             super::backward_effects::backward_simple(ev, trace, road, opts, &effects)

@@ -26,8 +26,8 @@ use crate::sim::effects::SimEffects;
 use crate::sim::ledger::{Flow, Ledger};
 use crate::sim::trace::{Trace, TraceRow};
 use crate::sim::{SimOptions, Summary};
-use crate::vehicle::simple_ev::ocv_r_current_a;
-use crate::vehicle::SimpleEv;
+use crate::vehicle::drivetrain::current_or_fallback;
+use crate::vehicle::{Drivetrain, SimpleEv};
 
 /// The backward run of `ev` with the folded `effects` (module docs).
 pub(super) fn backward_simple(
@@ -41,50 +41,45 @@ pub(super) fn backward_simple(
     let mut l = Ledger::default();
     let mut out = Trace::default();
     let (mut s, mut dpe, mut dke) = (0.0, 0.0, 0.0);
-    let mut soc = ev.initial_soc;
+    let mut pack = ev.initial_pack();
     let mut max_ib: f64 = 0.0;
     let (mut undeliverable, mut first_bad) = (0usize, f64::NAN);
     let mut empty = Occurrences::default();
-    let e = ev.battery_ocv_v;
     for (k, mut iv) in intervals(trace, road, m) {
         let adj = effects.adjust(&mut iv);
         let p = ev.interval_power(&iv, &adj);
         let dt = iv.dt_s;
-        let r = ev.battery_resistance_ohm + adj.battery_resistance_ohm;
+        let mut th = ev.thevenin(&pack);
+        th.resistance_ohm += adj.battery_resistance_ohm;
         let p_batt = p.powers.battery_w;
-        let ib = match ocv_r_current_a(e, r, p_batt) {
-            Some(i) => i,
-            None => {
-                if undeliverable == 0 {
-                    first_bad = trace.time_s[k];
-                }
-                undeliverable += 1;
-                p_batt / e
+        let (ib, bad) = current_or_fallback(&th, p_batt);
+        if bad {
+            if undeliverable == 0 {
+                first_bad = trace.time_s[k];
             }
-        };
-        let aux_w = ev.aux_power_w + adj.aux_w;
-        let inertia_n = (ev.inertial_mass_kg() + adj.mass_kg) * iv.accel_mps2;
+            undeliverable += 1;
+        }
         l.add(Flow::BatteryTerminal, p_batt * dt);
-        l.add(Flow::BatteryChemical, e * ib * dt);
-        l.add(Flow::BatteryInternal, (e * ib - p_batt) * dt);
+        l.add(Flow::BatteryChemical, th.ocv_v * ib * dt);
+        l.add(Flow::BatteryInternal, (th.ocv_v * ib - p_batt) * dt);
         l.add(Flow::Drivetrain, p.powers.drive_loss_w * dt);
         l.add(Flow::RegenLoss, p.powers.regen_loss_w * dt);
         l.add(Flow::Brake, p.powers.brake_w * dt);
-        l.add(Flow::Aux, aux_w * dt);
+        l.add(Flow::Aux, p.powers.aux_w * dt);
         l.add(Flow::Rolling, p.rolling_n * iv.ds_m);
         l.add(Flow::Aero, p.aero_n * iv.ds_m);
         l.add(Flow::Effects, adj.force_n * iv.ds_m);
         l.add(Flow::GradeWork, p.climb_w * dt);
-        dke += inertia_n * iv.ds_m;
+        dke += p.inertia_n * iv.ds_m;
         dpe += p.climb_w * dt;
         s += iv.ds_m;
         max_ib = max_ib.max(ib);
-        soc -= ib * dt / (3600.0 * ev.battery_capacity_ah);
-        if soc < 0.0 {
-            empty.note(trace.time_s[k + 1], soc);
+        pack = ev.step_pack(&pack, ib, dt);
+        if pack.soc < 0.0 {
+            empty.note(trace.time_s[k + 1], pack.soc);
         }
         if opts.record_trace {
-            let f_wheel = p.rolling_n + p.aero_n + inertia_n + adj.force_n;
+            let f_wheel = p.rolling_n + p.aero_n + p.inertia_n + adj.force_n;
             let grade_n = if iv.ds_m > 0.0 {
                 p.climb_w * dt / iv.ds_m
             } else {
@@ -97,11 +92,14 @@ pub(super) fn backward_simple(
                 accel_mps2: iv.accel_mps2,
                 elevation_m: road.elevation_m(s),
                 engaged: p.powers.wheel_w > 0.0,
-                controller_efficiency: drivetrain_efficiency(p.powers.wheel_w, p_batt - aux_w),
+                controller_efficiency: drivetrain_efficiency(
+                    p.powers.wheel_w,
+                    p_batt - p.powers.aux_w,
+                ),
                 battery_current_a: ib,
-                battery_voltage_v: e - r * ib,
+                battery_voltage_v: th.source_v - th.resistance_ohm * ib,
                 battery_power_w: p_batt,
-                soc,
+                soc: pack.soc,
                 drive_force_n: if iv.speed_mps > 0.0 {
                     f_wheel + grade_n
                 } else {
@@ -121,7 +119,7 @@ pub(super) fn backward_simple(
         over: 0,
         first_bad_t: first_bad,
         empty,
-        final_soc: soc,
+        final_soc: pack.soc,
         max_ib,
         limit,
     }
@@ -132,7 +130,7 @@ pub(super) fn backward_simple(
         max_ib,
         current_limit: limit,
         min_cell_v: None,
-        final_soc: soc,
+        final_soc: pack.soc,
         dke,
         dpe,
     };

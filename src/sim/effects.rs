@@ -21,6 +21,7 @@
 
 use crate::effects::{fold, split_absorbed, Adjust, Condition, EffectList, Interval, Nominal};
 use crate::error::Result;
+use crate::track::Track;
 use crate::vehicle::{SemCar, Vehicle};
 
 /// An effect of the file that a simulation leaves out, and why.
@@ -62,26 +63,33 @@ impl std::fmt::Debug for SimEffects {
 impl SimEffects {
     /// The effects of `vehicle`'s file that a backward simulation models at the ambient
     /// temperature `ambient_c` (None: not told, and the effects that need it are left out),
-    /// on a road that is `curved` (a track with curvature) or not.
-    pub fn of(vehicle: &Vehicle, ambient_c: Option<f64>, curved: bool) -> Result<SimEffects> {
+    /// on `track` (None: a straight road; a track's curvature is looked at only for an
+    /// effect that needs it).
+    pub fn of(
+        vehicle: &Vehicle,
+        ambient_c: Option<f64>,
+        track: Option<&Track>,
+    ) -> Result<SimEffects> {
         let (specs, nominal) = match vehicle {
             Vehicle::SimpleEv(ev) => (&ev.effects[..], ev.nominal()),
             Vehicle::SemCar(car) => (&car.params.effects[..], car.nominal()),
             // a PMSM EV's file has no effects
-            Vehicle::PmsmEv(_) => return Ok(SimEffects::none(ambient_c)),
+            Vehicle::PmsmEv(_) => return Ok(SimEffects::none()),
         };
         let kind = nominal.kind;
         let mut out = SimEffects {
             nominal: Some(nominal),
-            ..SimEffects::none(ambient_c)
+            ambient_c,
+            ..SimEffects::none()
         };
+        let curved = || track.is_some_and(|t| t.max_curvature_1pm() > 0.0);
         let mut kept: EffectList = Vec::new();
         for spec in specs {
             let (e, p) = spec.resolve(vehicle.name())?;
             let missing = e.condition().filter(|c| match c {
                 Condition::Ambient => ambient_c.is_none(),
                 Condition::Heading => true,
-                Condition::Curvature => !curved,
+                Condition::Curvature => !curved(),
             });
             if let Some(c) = missing {
                 out.left_out.push(LeftOut {
@@ -114,12 +122,12 @@ impl SimEffects {
         Ok(out)
     }
 
-    /// No effects at all (the ambient temperature kept for the record).
-    fn none(ambient_c: Option<f64>) -> SimEffects {
+    /// No effects at all.
+    fn none() -> SimEffects {
         SimEffects {
             folded: Vec::new(),
             nominal: None,
-            ambient_c,
+            ambient_c: None,
             car: None,
             modelled: Vec::new(),
             left_out: Vec::new(),

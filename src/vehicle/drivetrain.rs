@@ -127,7 +127,7 @@ pub trait Drivetrain {
 /// Pack current for terminal power `power_w`, with the fallback P/E (flagged) when the pack
 /// cannot deliver it.
 #[inline]
-fn current_or_fallback(th: &PackThevenin, power_w: f64) -> (f64, bool) {
+pub fn current_or_fallback(th: &PackThevenin, power_w: f64) -> (f64, bool) {
     match crate::vehicle::simple_ev::ocv_r_current_a(th.source_v, th.resistance_ohm, power_w) {
         Some(i) => (i, false),
         None => (power_w / th.source_v, true),
@@ -254,7 +254,7 @@ impl Drivetrain for SimpleEv {
         rates.set(Flow::Drivetrain, p.drive_loss_w);
         rates.set(Flow::RegenLoss, p.regen_loss_w);
         rates.set(Flow::Brake, brake_force_n * v);
-        rates.set(Flow::Aux, self.aux_power_w);
+        rates.set(Flow::Aux, p.aux_w);
         let out = DriveOutcome {
             motor_force_n,
             brake_force_n,

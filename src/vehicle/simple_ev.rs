@@ -112,6 +112,8 @@ pub struct SimplePowers {
     /// Wheel braking power beyond a regeneration limit, taken by the friction brakes
     /// (`Adjust::regen_cap_w`; 0 without one).
     pub brake_w: f64,
+    /// Auxiliary power drawn beside the drive: the vehicle's, a logged load and an effect's.
+    pub aux_w: f64,
 }
 
 /// Every power of one interval [W] (forces [N]), from [`SimpleEv::interval_power`].
@@ -123,6 +125,8 @@ pub struct IntervalPower {
     pub aero_n: f64,
     /// Hill-climb power m·g·Δh/Δt [W].
     pub climb_w: f64,
+    /// Inertial force (m·(1 + f_rot) + Δm)·a [N].
+    pub inertia_n: f64,
     /// The battery side of the wheel power, with the wheel power itself.
     pub powers: SimplePowers,
 }
@@ -150,6 +154,7 @@ impl SimpleEv {
             rolling_n,
             aero_n,
             climb_w,
+            inertia_n,
             powers: self.adjusted_powers(wheel_w, adj, iv.known_aux_w),
         }
     }
@@ -220,6 +225,7 @@ impl SimpleEv {
                 drive_loss_w: dc - wheel_w,
                 regen_loss_w: 0.0,
                 brake_w: 0.0,
+                aux_w: aux,
             }
         } else {
             let eta = self.regen_efficiency * adj.regen_efficiency_factor;
@@ -237,6 +243,7 @@ impl SimpleEv {
                 drive_loss_w: 0.0,
                 regen_loss_w: dc - wheel_w - brake_w,
                 brake_w,
+                aux_w: aux,
             }
         }
     }
